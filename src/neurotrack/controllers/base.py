@@ -1,0 +1,48 @@
+"""What a controller is: an output law and the derivative of its own state (weights, estimates, ∫e).
+
+``step`` returns the plant input u, the time derivative of the controller's state pytree and named
+scalar signals to record. In continuous mode the engine integrates that derivative with the plant;
+in sampled mode ``update`` advances it once per sample period (forward Euler by default, as firmware).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jax
+
+from neurotrack.plants.base import Plant
+from neurotrack.references.base import RefView
+
+Array = jax.Array
+State = Any  # a pytree of arrays
+
+
+class Controller:
+    """Base class. Subclasses are ``@system`` dataclasses registered as ``controller`` kinds.
+
+    Control laws may read only what the plant's ``measure`` returns and the geometry the controller
+    is said to know; ``plant`` is passed so that diagnostics (the Lyapunov candidate) can use true
+    parameters.
+    """
+
+    kind: str = ""
+    plant_kinds: tuple[str, ...] = ()  # plants whose measurements and inputs this controller fits
+
+    def initial_state(self, plant: Plant) -> State:
+        raise NotImplementedError
+
+    def step(self, c: State, y: dict[str, Array], ref: RefView, plant: Plant
+             ) -> tuple[Array, State, dict[str, Array]]:
+        raise NotImplementedError
+
+    def update(self, c: State, cdot: State, sample_time: float) -> State:
+        """Discrete update of the controller state over one sample period."""
+        return jax.tree_util.tree_map(lambda a, b: a + sample_time * b, c, cdot)
+
+    def lyapunov(self, c: State, y: dict[str, Array], ref: RefView, plant: Plant) -> Array:
+        """The Lyapunov candidate of the closed loop (0 where the controller states none)."""
+        return jax.numpy.zeros(())
+
+    def validate(self, where: str) -> None:  # noqa: B027 - optional hook
+        pass

@@ -1,0 +1,113 @@
+"""Kinematic controller + MLP computed-torque controller with online tuning (003; Fierro & Lewis 1998).
+
+    v_c = Kanayama(e_p; K1, K2, K3)                              # eq. (15)
+    e_c = v_c − ν                                                # eq. (16)
+    x   = [v_c, v̇_c, ν]                                          # eq. (19), v̇_c exact (forward mode)
+    τ̄   = K4 e_c + Ŵᵀσ(V̂ᵀx) − γ,   γ = −K_z (‖Ẑ‖_F + Z_B) e_c       # eq. (20), F&L's robust term
+    τ   = B̄⁻¹ τ̄
+    Ŵ', V̂' by Lewis' augmented laws with e-modification          # eq. (11)–(12)
+
+Lyapunov candidate (Appendix A, in Fierro & Lewis' form):
+V = ½(e1² + e2²) + (1 − cos e3)/K2 + ½ e_cᵀ M̄ e_c [+ ½tr(W̃ᵀW̃)/F + ½tr(ṼᵀṼ)/G when ideal weights are
+given]. M̄ is the true inertia: a diagnostic, never used by the law. ``lyapunov_terms = "velocity"``
+keeps only the velocity-loop part V1 (F&L's eq. for the e_c dynamics).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from neurotrack.controllers.base import Controller
+from neurotrack.description import option, param, system
+from neurotrack.errors import ConfigError
+from neurotrack.kinematic.kanayama import kanayama, kanayama_lyapunov, pose_error
+from neurotrack.networks.mlp import lewis_rates, mlp_forward
+from neurotrack.plants.diffdrive import DiffDrive, input_matrix_inv, selector
+from neurotrack.references.base import RefView
+from neurotrack.registry import register
+
+Array = jax.Array
+
+
+@register("controller", "mlp-computed-torque")
+@system
+class MLPComputedTorque(Controller):
+    """Kanayama outer loop, 6-n-2 sigmoid MLP computed torque with Lewis' tuning laws (003)."""
+
+    K1: float = param(0.5, key="gains.K1", check="nonneg", doc="longitudinal gain, 1/s")
+    K2: float = param(2.0, key="gains.K2", check="positive", doc="lateral gain, 1/m^2")
+    K3: float = param(5.0, key="gains.K3", check="nonneg", doc="heading gain, 1/m")
+    K4: float = param(0.5, key="gains.K4", check="nonneg", doc="velocity-loop gain (K4·I)")
+    F: float = param(1e-3, key="gains.F", check="nonneg", doc="output-layer learning rate (F·I)")
+    G: float = param(5e-3, key="gains.G", check="nonneg", doc="hidden-layer learning rate (G·I)")
+    kappa: float = param(1e-2, key="gains.kappa", check="nonneg", doc="e-modification κ")
+    Kz: float = param(0.0, key="gains.Kz", check="nonneg", doc="robust term gain (paper gives none)")
+    ZB: float = param(0.0, key="gains.ZB", check="nonneg", doc="bound on the ideal weights' norm")
+    slope: float = param(1.0, key="network.slope", check="positive", doc="sigmoid slope a")
+    init_scale: float = param(0.5, key="network.init_scale", check="nonneg",
+                              doc="V̂(0) ~ U(−s, s), Ŵ(0) = 0")
+    seed: int = param(0, key="network.seed", doc="seed of V̂(0)")
+    n_hidden: int = option(8, key="network.n_hidden", check="positive", doc="hidden units (paper: 8)")
+    augmented: bool = option(True, key="network.augmented", doc="Lewis' σ̂'V̂ᵀx correction term")
+    ideal_W: Array = param((), key="lyapunov.ideal_W", doc="ideal output weights, if known (tests)")
+    ideal_V: Array = param((), key="lyapunov.ideal_V", doc="ideal hidden weights, if known (tests)")
+    lyapunov_terms: str = option("full", key="lyapunov.terms", choices=("full", "velocity"))
+
+    plant_kinds = ("diffdrive",)
+    n_in = 6
+
+    def validate(self, where: str) -> None:
+        if self.n_hidden < 1:
+            raise ConfigError(f"{where}.network.n_hidden: must be >= 1, got {self.n_hidden}")
+
+    def initial_state(self, plant: DiffDrive) -> dict[str, Array]:
+        key = jax.random.PRNGKey(self.seed)
+        V0 = self.init_scale * jax.random.uniform(key, (self.n_in, self.n_hidden), minval=-1.0, maxval=1.0)
+        return {"W": jnp.zeros((self.n_hidden, 2)), "V": V0}
+
+    def commanded(self, q: Array, nu: Array, ref: RefView) -> tuple[Array, Array, Array]:
+        """(v_c, v̇_c, e_p): v̇_c is the exact rate along q̇ = S(q)ν and the reference's motion."""
+
+        def law(q: Array, r: dict[str, Array]) -> tuple[Array, Array]:
+            e_p = pose_error(q, r["pose"])
+            return kanayama(e_p, r["vel"], self.K1, self.K2, self.K3), e_p
+
+        (v_c, e_p), (v_c_dot, _) = ref.rate(law, (q,), (selector(q[2]) @ nu,))
+        return v_c, v_c_dot, e_p
+
+    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: DiffDrive
+             ) -> tuple[Array, dict[str, Array], dict[str, Array]]:
+        q, nu = y["q"], y["nu"]
+        v_c, v_c_dot, e_p = self.commanded(q, nu, ref)
+        e_c = v_c - nu
+        x = jnp.concatenate([v_c, v_c_dot, nu])
+        W, V = c["W"], c["V"]
+        f_hat, s, ds = mlp_forward(W, V, x, self.slope)
+        Wdot, Vdot = lewis_rates(W, V, x, e_c, s, ds, self.F, self.G, self.kappa, self.augmented)
+        z_norm = jnp.sqrt(jnp.sum(W**2) + jnp.sum(V**2))
+        gamma = -self.Kz * (z_norm + self.ZB) * e_c
+        tau_bar = self.K4 * e_c + f_hat - gamma
+        # Geometry (r, L) is known to the controller; friction, mass and disturbance are not.
+        tau = input_matrix_inv(plant.wheel_radius, plant.half_axle) @ tau_bar
+        signals = {
+            "v_c": v_c[0], "omega_c": v_c[1], "ec_v": e_c[0], "ec_omega": e_c[1],
+            "e1": e_p[0], "e2": e_p[1], "e3": e_p[2],
+            "f_hat_v": f_hat[0], "f_hat_omega": f_hat[1],
+            "norm_W": jnp.sqrt(jnp.sum(W**2)), "norm_V": jnp.sqrt(jnp.sum(V**2)),
+        }
+        return tau, {"W": Wdot, "V": Vdot}, signals
+
+    def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: DiffDrive) -> Array:
+        q, nu = y["q"], y["nu"]
+        v_c, _, e_p = self.commanded(q, nu, ref)
+        e_c = v_c - nu
+        V = 0.5 * e_c @ (plant.mass_matrix() @ e_c)
+        if self.lyapunov_terms == "full":
+            V = V + kanayama_lyapunov(e_p, self.K2)
+        if jnp.size(self.ideal_W):
+            V = V + 0.5 * jnp.sum((jnp.reshape(self.ideal_W, c["W"].shape) - c["W"]) ** 2) / self.F
+        if jnp.size(self.ideal_V):
+            Vt = jnp.sum((jnp.reshape(self.ideal_V, c["V"].shape) - c["V"]) ** 2)
+            V = V + jnp.where(self.G > 0, 0.5 * Vt / jnp.where(self.G > 0, self.G, 1.0), 0.0)
+        return V

@@ -1,0 +1,161 @@
+"""Frozen system descriptions: dataclasses that are JAX pytrees and can be built from a config table.
+
+A description holds parameters only; everything that changes lives in the state pytree. Numeric
+fields (``param``) are pytree leaves, so a changed gain never retraces and a batch of descriptions can
+be ``vmap``-ed; ``option`` fields are static (strings, flags, sizes) and part of the compiled shape.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import typing
+from collections.abc import Mapping
+from typing import Any
+
+import jax
+import numpy as np
+
+from neurotrack.errors import ConfigError
+
+_NO_DEFAULT = dataclasses.MISSING
+
+
+def param(default: Any, *, key: str | None = None, check: str | None = None,
+          shape: tuple[int, ...] | None = None, doc: str = "") -> Any:
+    """A numeric parameter (a traced pytree leaf). ``check``: 'positive', 'nonneg' or None."""
+    return dataclasses.field(default=default, metadata={
+        "static": False, "key": key, "check": check, "shape": shape, "doc": doc})
+
+
+def option(default: Any, *, key: str | None = None, choices: tuple | None = None,
+           check: str | None = None, doc: str = "") -> Any:
+    """A static setting (string, flag, integer size): part of the compiled program."""
+    return dataclasses.field(default=default, metadata={
+        "static": True, "key": key, "choices": choices, "check": check, "doc": doc})
+
+
+def system(cls: type) -> type:
+    """Make ``cls`` a frozen dataclass registered as a pytree (params as leaves, options static)."""
+    cls = dataclasses.dataclass(frozen=True, eq=False)(cls)
+    data = [f.name for f in dataclasses.fields(cls) if not f.metadata.get("static", False)]
+    meta = [f.name for f in dataclasses.fields(cls) if f.metadata.get("static", False)]
+    jax.tree_util.register_dataclass(cls, data_fields=data, meta_fields=meta)
+    return cls
+
+
+def config_key(f: dataclasses.Field) -> str:
+    """The dotted key of a field in its config table (``gains.K4`` for a field grouped under gains)."""
+    return f.metadata.get("key") or f.name
+
+
+def flatten_table(table: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """``{"gains": {"K4": 1}}`` -> ``{"gains.K4": 1}``."""
+    out: dict[str, Any] = {}
+    for k, v in table.items():
+        name = f"{prefix}{k}"
+        if isinstance(v, Mapping):
+            out.update(flatten_table(v, name + "."))
+        else:
+            out[name] = v
+    return out
+
+
+def _coerce(value: Any, f: dataclasses.Field, hint: Any, where: str) -> Any:
+    meta = f.metadata
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"{where}: expected true or false, got {value!r}")
+        return value
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"{where}: expected an integer, got {value!r}")
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"{where}: expected a string, got {value!r}")
+        if meta.get("choices") and value not in meta["choices"]:
+            raise ConfigError(f"{where}: {value!r} is not one of {', '.join(meta['choices'])}")
+        return value
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"{where}: expected a number, got {value!r}")
+        return float(value)
+    # arrays: nested lists of numbers
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{where}: expected a number or a list of numbers, got {value!r}") from None
+    if arr.dtype == object:
+        raise ConfigError(f"{where}: expected a regular list of numbers, got {value!r}")
+    shape = meta.get("shape")
+    if shape is not None and (len(shape) != arr.ndim or any(s not in (-1, n) for s, n in zip(shape, arr.shape,
+                                                                                               strict=False))):
+        want = "x".join("N" if s == -1 else str(s) for s in shape)
+        raise ConfigError(f"{where}: expected shape {want}, got {'x'.join(map(str, arr.shape)) or 'scalar'}")
+    return arr
+
+
+def _check(value: Any, f: dataclasses.Field, where: str) -> None:
+    check = f.metadata.get("check")
+    if check is None or isinstance(value, str | bool):
+        return
+    arr = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise ConfigError(f"{where}: must be finite, got {value!r}")
+    if check == "positive" and not np.all(arr > 0):
+        raise ConfigError(f"{where}: must be positive, got {value!r}")
+    if check == "nonneg" and not np.all(arr >= 0):
+        raise ConfigError(f"{where}: must be non-negative, got {value!r}")
+
+
+def build(cls: type, table: Mapping[str, Any], where: str, ignore: tuple[str, ...] = ("kind",)) -> Any:
+    """Build description ``cls`` from a config table; unknown keys, wrong types, bad values -> ConfigError."""
+    hints = typing.get_type_hints(cls)
+    fields = {config_key(f): f for f in dataclasses.fields(cls) if f.init}
+    flat = {k: v for k, v in flatten_table(table).items() if k not in ignore}
+    kwargs: dict[str, Any] = {}
+    for key, value in flat.items():
+        if key not in fields:
+            known = ", ".join(sorted(fields))
+            raise ConfigError(f"unknown key '{where}.{key}' (known keys: {known})")
+        f = fields[key]
+        coerced = _coerce(value, f, hints[f.name], f"{where}.{key}")
+        _check(coerced, f, f"{where}.{key}")
+        kwargs[f.name] = coerced
+    for key, f in fields.items():
+        if f.name in kwargs:
+            continue
+        if f.default is _NO_DEFAULT and f.default_factory is _NO_DEFAULT:
+            raise ConfigError(f"missing key '{where}.{key}'")
+        if not f.metadata.get("static", False):
+            kwargs[f.name] = _coerce(f.default, f, hints[f.name], f"{where}.{key}")
+    obj = cls(**kwargs)
+    validate = getattr(obj, "validate", None)
+    if validate is not None:
+        validate(where)
+    return obj
+
+
+def to_table(obj: Any) -> dict[str, Any]:
+    """The config table of a description (inverse of ``build``), nested by dotted keys."""
+    out: dict[str, Any] = {}
+    kind = getattr(type(obj), "kind", None)
+    if kind:
+        out["kind"] = kind
+    for f in dataclasses.fields(obj):
+        if not f.init:
+            continue
+        value = getattr(obj, f.name)
+        if isinstance(value, np.ndarray | jax.Array):
+            value = np.asarray(value).tolist()
+        node = out
+        *parents, leaf = config_key(f).split(".")
+        for p in parents:
+            node = node.setdefault(p, {})
+        node[leaf] = value
+    return out
+
+
+def describe_fields(cls: type) -> list[tuple[str, Any, str]]:
+    """(key, default, doc) for every configurable field: what `neurotrack show` documents."""
+    return [(config_key(f), f.default, f.metadata.get("doc", "")) for f in dataclasses.fields(cls) if f.init]

@@ -1,0 +1,1 @@
+"""Kinematic (outer-loop) tracking laws."""

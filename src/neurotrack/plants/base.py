@@ -1,0 +1,51 @@
+"""What a plant is: continuous dynamics ẋ = f(x, u, t; params) on a flat state vector with names."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+Array = jax.Array
+
+
+class Plant:
+    """Base class. Subclasses are ``@system`` dataclasses registered as ``plant`` kinds.
+
+    A plant names its state components and inputs, measures itself (what a controller may read),
+    and says which of its signals a reference tracks (``tracking_errors``).
+    """
+
+    kind: str = ""
+    state_names: tuple[str, ...] = ()
+    input_names: tuple[str, ...] = ()
+    tracked_names: tuple[str, ...] = ()  # keys of tracking_errors, in order
+
+    def initial_state(self) -> Array:
+        raise NotImplementedError
+
+    def dynamics(self, x: Array, u: Array, t: Array) -> Array:
+        raise NotImplementedError
+
+    def measure(self, x: Array) -> dict[str, Array]:
+        """Named measurements a controller reads (full state by default)."""
+        return {"x": x}
+
+    def saturate(self, u: Array) -> Array:
+        """Actuator limits (identity by default)."""
+        return u
+
+    def tracking_errors(self, x: Array, ref: dict[str, Array]) -> dict[str, Array]:
+        """Named errors reference − actual, as the metrics report them."""
+        return {}
+
+    def record(self, x: Array) -> dict[str, Array]:
+        """Scalar signals to record; by default every state component by name."""
+        return {n: x[i] for i, n in enumerate(self.state_names)}
+
+    def validate(self, where: str) -> None:  # noqa: B027 - optional hook
+        pass
+
+
+def wrap_angle(a: Array) -> Array:
+    """Wrap to (−π, π], smooth (derivative 1) away from the cut."""
+    return jnp.arctan2(jnp.sin(a), jnp.cos(a))

@@ -1,0 +1,70 @@
+"""What a reference is, and the view of it a controller sees at one instant.
+
+A reference may carry its own state ``z`` (a velocity-profile unicycle, a Duffing oscillator) that the
+engine integrates with the plant; closed-form paths have an empty state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+
+Array = jax.Array
+
+
+class Reference:
+    """Base class. Subclasses are ``@system`` dataclasses registered as ``reference`` kinds."""
+
+    kind: str = ""
+
+    def initial_state(self) -> Array:
+        return jnp.zeros(0)
+
+    def derivative(self, z: Array, t: Array) -> Array:
+        return jnp.zeros_like(z)
+
+    def sample(self, z: Array, t: Array) -> dict[str, Array]:
+        """Named desired quantities at ``t``; differentiable in (z, t)."""
+        raise NotImplementedError
+
+    def record(self, sample: dict[str, Array]) -> dict[str, Array]:
+        """Scalar signals to record (``x_r``, ``y_r``, ``theta_r`` ...)."""
+        return {}
+
+    def validate(self, where: str) -> None:  # noqa: B027 - optional hook
+        pass
+
+
+@dataclass(frozen=True)
+class RefView:
+    """A reference at one instant: its state ``z``, time ``t`` and the rate ``zdot`` of its state."""
+
+    reference: Reference
+    z: Array
+    t: Array
+
+    @property
+    def zdot(self) -> Array:
+        return self.reference.derivative(self.z, self.t)
+
+    def sample(self) -> dict[str, Array]:
+        return self.reference.sample(self.z, self.t)
+
+    def rate(self, fn: Callable[..., Any], primals: tuple = (), tangents: tuple = ()) -> tuple[Any, Any]:
+        """Value and exact time derivative of ``fn(*primals, sample)`` along the motion (forward mode).
+
+        ``primals``/``tangents`` are the plant-side arguments and their rates (e.g. pose and
+        S(q)ν); the reference side is moved along its own state rate and ``dt = 1``.
+        """
+        ref = self.reference
+
+        def g(*args: Any) -> Any:
+            *ps, z, t = args
+            return fn(*ps, ref.sample(z, t))
+
+        t = jnp.asarray(self.t, dtype=jnp.result_type(float))
+        return jax.jvp(g, (*primals, self.z, t), (*tangents, self.zdot, jnp.ones_like(t)))

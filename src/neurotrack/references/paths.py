@@ -1,0 +1,113 @@
+"""Closed-form planar paths: ``line``, ``circle``, ``lemniscate``, each with exact derivatives.
+
+The sample is the pose q_r = (x_r, y_r, θ_r) and the body velocities ν_r = (v_r, ω_r). Position
+derivatives come from forward-mode differentiation of p(t), so every kind is exact by construction.
+Heading: ``tangent`` (unicycle-feasible, wrapped), ``fixed`` (heading0) or ``spin``
+(heading0 + heading_rate·t, continuous: what an omnidirectional robot tracks).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from neurotrack.description import option, param, system
+from neurotrack.errors import ConfigError
+from neurotrack.references.base import Reference
+from neurotrack.registry import register
+
+Array = jax.Array
+
+
+class PlanarPath(Reference):
+    """Shared pose/velocity logic; subclasses define ``position(t)`` and the heading fields."""
+
+    def position(self, t: Array) -> Array:
+        raise NotImplementedError
+
+    def _derivs(self, t: Array) -> tuple[Array, Array, Array]:
+        def p_and_pdot(s: Array) -> tuple[Array, Array]:
+            return jax.jvp(self.position, (s,), (jnp.ones_like(s),))
+
+        (p, pd), (_, pdd) = jax.jvp(p_and_pdot, (t,), (jnp.ones_like(t),))
+        return p, pd, pdd
+
+    def sample(self, z: Array, t: Array) -> dict[str, Array]:
+        t = jnp.asarray(t, dtype=float)
+        p, pd, pdd = self._derivs(t)
+        speed = jnp.sqrt(pd[0] ** 2 + pd[1] ** 2)
+        if self.heading == "tangent":
+            theta = jnp.arctan2(pd[1], pd[0])
+            omega = (pd[0] * pdd[1] - pd[1] * pdd[0]) / jnp.maximum(speed**2, 1e-12)
+        else:
+            rate = self.heading_rate if self.heading == "spin" else 0.0
+            theta = self.heading0 + rate * t
+            omega = jnp.asarray(rate, dtype=float) + 0.0 * t
+        pose = jnp.stack([p[0], p[1], theta])
+        return {"pose": pose, "vel": jnp.stack([speed, omega])}
+
+    def record(self, sample: dict[str, Array]) -> dict[str, Array]:
+        pose, vel = sample["pose"], sample["vel"]
+        return {"x_r": pose[0], "y_r": pose[1], "theta_r": pose[2], "v_r": vel[0], "omega_r": vel[1]}
+
+
+_HEADINGS = ("tangent", "fixed", "spin")
+
+
+@register("reference", "line")
+@system
+class Line(PlanarPath):
+    """Straight line p(t) = start + velocity·t (003: x_r = 0.2t + 2, y_r = 0.2t − 1)."""
+
+    start: Array = param((2.0, -1.0), shape=(2,), doc="position at t = 0, m")
+    velocity: Array = param((0.2, 0.2), shape=(2,), doc="constant world-frame velocity, m/s")
+    heading: str = option("tangent", choices=_HEADINGS)
+    heading0: float = param(0.0, doc="heading at t=0 when heading is fixed or spin, rad")
+    heading_rate: float = param(0.0, doc="spin rate, rad/s")
+
+    def position(self, t: Array) -> Array:
+        return jnp.asarray(self.start) + jnp.asarray(self.velocity) * t
+
+    def validate(self, where: str) -> None:
+        if self.heading == "tangent" and float(jnp.linalg.norm(jnp.asarray(self.velocity))) == 0.0:
+            raise ConfigError(f"{where}.velocity: a tangent heading needs a non-zero velocity")
+
+
+@register("reference", "circle")
+@system
+class Circle(PlanarPath):
+    """Circle of given radius and period about a centre; direction +1 counter-clockwise, -1 clockwise."""
+
+    center: Array = param((0.0, 0.0), shape=(2,), doc="m")
+    radius: float = param(1.0, check="positive", doc="m")
+    period: float = param(15.0, check="positive", doc="s per lap")
+    phase0: float = param(0.0, doc="polar angle of the point at t = 0, rad")
+    direction: float = param(1.0, doc="+1 counter-clockwise, -1 clockwise")
+    heading: str = option("tangent", choices=_HEADINGS)
+    heading0: float = param(0.0)
+    heading_rate: float = param(0.0)
+
+    def position(self, t: Array) -> Array:
+        phi = self.phase0 + self.direction * 2.0 * jnp.pi * t / self.period
+        return jnp.asarray(self.center) + self.radius * jnp.stack([jnp.cos(phi), jnp.sin(phi)])
+
+    def validate(self, where: str) -> None:
+        if abs(float(self.direction)) != 1.0:
+            raise ConfigError(f"{where}.direction: must be +1 or -1, got {float(self.direction)}")
+
+
+@register("reference", "lemniscate")
+@system
+class Lemniscate(PlanarPath):
+    """Figure-eight (lemniscate of Gerono): x = a sin φ, y = a sin φ cos φ, φ = 2πt/period."""
+
+    center: Array = param((0.0, 0.0), shape=(2,))
+    a: float = param(1.0, check="positive", doc="half-width, m")
+    period: float = param(30.0, check="positive", doc="s per figure-eight")
+    heading: str = option("tangent", choices=_HEADINGS)
+    heading0: float = param(0.0)
+    heading_rate: float = param(0.0)
+
+    def position(self, t: Array) -> Array:
+        phi = 2.0 * jnp.pi * t / self.period
+        return jnp.asarray(self.center) + self.a * jnp.stack([jnp.sin(phi), jnp.sin(phi) * jnp.cos(phi)])

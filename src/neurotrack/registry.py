@@ -1,0 +1,46 @@
+"""One registry by name for plants, controllers and references (safe-control-gym's ``make`` pattern)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from neurotrack.errors import ConfigError
+
+_REGISTRIES: dict[str, dict[str, type]] = {"plant": {}, "controller": {}, "reference": {}}
+
+
+def register(category: str, kind: str) -> Callable[[type], type]:
+    """Class decorator: make ``cls`` available as ``kind`` in ``category``."""
+
+    def deco(cls: type) -> type:
+        table = _REGISTRIES[category]
+        if kind in table and table[kind] is not cls:
+            raise RuntimeError(f"{category} kind '{kind}' registered twice")
+        cls.kind = kind
+        table[kind] = cls
+        return cls
+
+    return deco
+
+
+def lookup(category: str, kind: Any, where: str | None = None) -> type:
+    """The class registered as ``kind``; a ConfigError naming the key and the known kinds otherwise."""
+    _load_builtin()
+    table = _REGISTRIES[category]
+    if not isinstance(kind, str) or kind not in table:
+        key = where or f"{category}.kind"
+        raise ConfigError(f"{key}: unknown {category} kind {kind!r} (known: {', '.join(sorted(table))})")
+    return table[kind]
+
+
+def kinds(category: str) -> list[str]:
+    _load_builtin()
+    return sorted(_REGISTRIES[category])
+
+
+def _load_builtin() -> None:
+    # Importing the packages runs their @register decorators.
+    import neurotrack.controllers  # noqa: F401
+    import neurotrack.plants  # noqa: F401
+    import neurotrack.references  # noqa: F401

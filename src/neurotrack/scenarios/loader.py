@@ -1,0 +1,161 @@
+"""Scenarios: TOML files found by name, dotted ``--set`` overrides, built into a ClosedLoop.
+
+A scenario has ``name``, ``description``, optional ``notes`` (documented choices) and ``variants``
+(labelled override sets for ``compare``), and the tables ``sim``, ``plant``, ``controller``,
+``reference``. Setting a ``*.kind`` to a new kind resets that table to the new kind's defaults before
+the other overrides apply, so ``--set reference.kind=circle --set reference.radius=2`` works on any
+scenario.
+"""
+
+from __future__ import annotations
+
+import copy
+import tomllib
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from neurotrack.description import build, to_table
+from neurotrack.errors import ConfigError
+from neurotrack.registry import lookup
+from neurotrack.sim.closed_loop import ClosedLoop, SimSettings
+
+SECTIONS = ("sim", "plant", "controller", "reference")
+TOP_KEYS = ("name", "description", "notes", "variants", *SECTIONS)
+
+
+@dataclass(frozen=True)
+class Scenario:
+    name: str
+    description: str
+    notes: dict[str, str]
+    variants: list[dict[str, Any]]
+    table: dict[str, Any]  # the resolved tables, every default filled in
+    loop: ClosedLoop
+
+    def to_toml(self) -> str:
+        import tomli_w
+
+        doc = {"name": self.name, "description": self.description, "notes": self.notes,
+               "variants": self.variants, **self.table}
+        return tomli_w.dumps({k: v for k, v in doc.items() if v not in ({}, [])})
+
+
+def _bundled() -> dict[str, Path]:
+    root = resources.files("neurotrack.scenarios")
+    out = {}
+    for entry in root.iterdir():
+        if entry.name.endswith(".toml"):
+            out[entry.name[:-5]] = Path(str(entry))
+    return out
+
+
+def list_scenarios() -> list[tuple[str, str]]:
+    """(name, one-line description) of every bundled scenario."""
+    rows = []
+    for name, path in sorted(_bundled().items()):
+        doc = _read(path)
+        rows.append((name, str(doc.get("description", "")).strip().splitlines()[0] if doc.get("description")
+                     else ""))
+    return rows
+
+
+def _read(path: Path) -> dict[str, Any]:
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{path}: malformed TOML ({exc})") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
+
+
+def find_scenario(name: str) -> dict[str, Any]:
+    """The raw table of a bundled scenario by name, or of a TOML file by path."""
+    bundled = _bundled()
+    if name in bundled:
+        return _read(bundled[name])
+    path = Path(name)
+    if path.suffix == ".toml" or path.exists():
+        if not path.exists():
+            raise ConfigError(f"scenario file '{name}' does not exist")
+        return _read(path)
+    raise ConfigError(f"unknown scenario '{name}' (known: {', '.join(sorted(bundled))})")
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """'a.b.c=VALUE' -> ('a.b.c', value); VALUE is read as TOML, else kept as a bare string."""
+    if "=" not in text:
+        raise ConfigError(f"override '{text}': expected KEY=VALUE, e.g. controller.gains.K4=5.0")
+    key, raw = (p.strip() for p in text.split("=", 1))
+    if not key or any(not part for part in key.split(".")):
+        raise ConfigError(f"override '{text}': malformed key '{key}'")
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return key, value
+
+
+def apply_overrides(doc: dict[str, Any], overrides: list[str] | list[tuple[str, Any]]) -> dict[str, Any]:
+    """A copy of ``doc`` with dotted overrides applied (kind changes first)."""
+    doc = copy.deepcopy(doc)
+    pairs = [parse_override(o) if isinstance(o, str) else o for o in overrides]
+    pairs.sort(key=lambda kv: not kv[0].endswith(".kind"))
+    for key, value in pairs:
+        parts = key.split(".")
+        if parts[0] not in SECTIONS:
+            raise ConfigError(f"override '{key}': unknown section '{parts[0]}' (known: {', '.join(SECTIONS)})")
+        if len(parts) == 2 and parts[1] == "kind":
+            if doc.get(parts[0], {}).get("kind") != value:
+                doc[parts[0]] = {"kind": value}
+            continue
+        node = doc.setdefault(parts[0], {})
+        for p in parts[1:-1]:
+            nxt = node.setdefault(p, {})
+            if not isinstance(nxt, dict):
+                raise ConfigError(f"override '{key}': '{p}' is a value, not a table")
+            node = nxt
+        node[parts[-1]] = value
+    return doc
+
+
+def build_scenario(doc: dict[str, Any], source: str = "scenario") -> Scenario:
+    """Validate a raw scenario table and build its closed loop."""
+    for key in doc:
+        if key not in TOP_KEYS:
+            raise ConfigError(f"{source}: unknown top-level key '{key}' (known: {', '.join(TOP_KEYS)})")
+    for sec in SECTIONS:
+        if sec != "sim" and not isinstance(doc.get(sec), dict):
+            raise ConfigError(f"{source}: missing table [{sec}]")
+        if sec in doc and not isinstance(doc[sec], dict):
+            raise ConfigError(f"{source}: '{sec}' must be a table")
+    parts: dict[str, Any] = {}
+    for sec in ("plant", "controller", "reference"):
+        kind = doc[sec].get("kind")
+        if kind is None:
+            raise ConfigError(f"missing key '{sec}.kind'")
+        parts[sec] = build(lookup(sec, kind, f"{sec}.kind"), doc[sec], sec)
+    parts["sim"] = build(SimSettings, doc.get("sim", {}), "sim", ignore=())
+    ctrl, plant = parts["controller"], parts["plant"]
+    if ctrl.plant_kinds and plant.kind not in ctrl.plant_kinds:
+        raise ConfigError(f"controller.kind: '{ctrl.kind}' does not fit plant '{plant.kind}' "
+                          f"(it fits: {', '.join(ctrl.plant_kinds)})")
+    loop = ClosedLoop(**parts)
+    table = {sec: to_table(parts[sec]) for sec in SECTIONS}
+    notes = doc.get("notes", {})
+    if not isinstance(notes, dict):
+        raise ConfigError(f"{source}: 'notes' must be a table of strings")
+    variants = doc.get("variants", [])
+    if not isinstance(variants, list) or not all(isinstance(v, dict) and "label" in v for v in variants):
+        raise ConfigError(f"{source}: 'variants' must be a list of tables with a 'label'")
+    return Scenario(name=str(doc.get("name", source)), description=str(doc.get("description", "")).strip(),
+                    notes=notes, variants=variants, table=table, loop=loop)
+
+
+def load_scenario(name: str, overrides: list[str] | None = None) -> Scenario:
+    """Find, override and build a scenario by bundled name or file path."""
+    doc = find_scenario(name)
+    doc.setdefault("name", Path(name).stem)
+    return build_scenario(apply_overrides(doc, overrides or []), source=name)

@@ -1,0 +1,118 @@
+"""The closed loop: plant + controller + reference + run settings, one description, one state pytree.
+
+State: ``{"plant": x, "ctrl": controller pytree, "ref": reference state}``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+
+from neurotrack.controllers.base import Controller
+from neurotrack.description import option, param, system
+from neurotrack.errors import ConfigError
+from neurotrack.plants.base import Plant
+from neurotrack.references.base import Reference, RefView
+
+Array = jax.Array
+State = dict[str, Any]
+
+
+@system
+class SimSettings:
+    """How a scenario is run. All options are static: they fix the shape of the compiled program."""
+
+    t_final: float = option(10.0, check="positive", doc="s")
+    dt: float = option(1e-3, check="positive", doc="RK4 step, s")
+    mode: str = option("continuous", choices=("continuous", "sampled"),
+                       doc="controller inside every RK4 stage, or every sample_time with zero-order hold")
+    sample_time: float = option(0.01, check="positive", doc="controller period in sampled mode, s")
+    record_dt: float = option(0.01, check="positive", doc="spacing of recorded samples, s")
+    steady_fraction: float = option(1.0 / 3.0, check="positive", doc="steady window: the last fraction")
+    divergence_limit: float = param(1e6, check="positive", doc="|plant state| beyond this is divergence")
+    lyapunov_rate: bool = option(False, doc="record V̇ along the vector field (jvp, continuous mode)")
+
+    def validate(self, where: str) -> None:
+        if self.dt > self.t_final:
+            raise ConfigError(f"{where}.dt: step {self.dt} is longer than t_final {self.t_final}")
+        if self.mode == "sampled":
+            self._ratio(self.sample_time, self.dt, f"{where}.sample_time", "dt")
+        self._ratio(self.record_dt, self.base_dt, f"{where}.record_dt",
+                    "sample_time" if self.mode == "sampled" else "dt")
+        if not 0.0 < self.steady_fraction <= 1.0:
+            raise ConfigError(f"{where}.steady_fraction: must be in (0, 1], got {self.steady_fraction}")
+
+    @staticmethod
+    def _ratio(a: float, b: float, where: str, name: str) -> int:
+        n = round(a / b)
+        if n < 1 or abs(n * b - a) > 1e-9 * max(a, 1.0):
+            raise ConfigError(f"{where}: {a} must be a whole multiple of {name} = {b}")
+        return n
+
+    @property
+    def base_dt(self) -> float:
+        """Time advanced by one engine step: dt (continuous) or one controller period (sampled)."""
+        return self.sample_time if self.mode == "sampled" else self.dt
+
+    @property
+    def substeps(self) -> int:
+        return round(self.sample_time / self.dt) if self.mode == "sampled" else 1
+
+    @property
+    def steps_per_record(self) -> int:
+        return max(1, round(self.record_dt / self.base_dt))
+
+    @property
+    def n_records(self) -> int:
+        return max(1, round(self.t_final / (self.base_dt * self.steps_per_record)))
+
+
+@system
+class ClosedLoop:
+    """Plant, controller and reference with the settings to run them."""
+
+    plant: Plant
+    controller: Controller
+    reference: Reference
+    sim: SimSettings
+
+    def initial_state(self) -> State:
+        return {"plant": self.plant.initial_state(), "ctrl": self.controller.initial_state(self.plant),
+                "ref": self.reference.initial_state()}
+
+    def control(self, s: State, t: Array) -> tuple[Array, Any, dict[str, Array], RefView]:
+        """Measure, sample the reference, run the controller; u saturated by the plant."""
+        y = self.plant.measure(s["plant"])
+        rv = RefView(self.reference, s["ref"], t)
+        u, cdot, signals = self.controller.step(s["ctrl"], y, rv, self.plant)
+        return self.plant.saturate(u), cdot, signals, rv
+
+    def derivative(self, s: State, t: Array) -> tuple[State, Array, dict[str, Array]]:
+        """ṡ of the continuous loop, with the input and controller signals at (s, t)."""
+        u, cdot, signals, rv = self.control(s, t)
+        sdot = {"plant": self.plant.dynamics(s["plant"], u, t), "ctrl": cdot, "ref": rv.zdot}
+        return sdot, u, signals
+
+    def lyapunov(self, s: State, t: Array) -> Array:
+        y = self.plant.measure(s["plant"])
+        return self.controller.lyapunov(s["ctrl"], y, RefView(self.reference, s["ref"], t), self.plant)
+
+    def record(self, s: State, t: Array, u: Array, signals: dict[str, Array],
+               sdot: State | None = None) -> dict[str, Array]:
+        """The named scalar signals of one recorded instant."""
+        sample = self.reference.sample(s["ref"], t)
+        rec: dict[str, Array] = {"t": jnp.asarray(t, float)}
+        rec.update(self.plant.record(s["plant"]))
+        rec.update(self.reference.record(sample))
+        rec.update({f"e_{k}": v for k, v in self.plant.tracking_errors(s["plant"], sample).items()})
+        rec.update({n: u[i] for i, n in enumerate(self.plant.input_names)})
+        rec.update(signals)
+        if sdot is not None and self.sim.lyapunov_rate:
+            t = jnp.asarray(t, float)
+            V, Vdot = jax.jvp(self.lyapunov, (s, t), (sdot, jnp.ones_like(t)))
+            rec["lyapunov"], rec["lyapunov_dot"] = V, Vdot
+        else:
+            rec["lyapunov"] = self.lyapunov(s, t)
+        return {k: jnp.asarray(v, float) for k, v in rec.items()}

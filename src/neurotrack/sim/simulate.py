@@ -1,0 +1,150 @@
+"""Run a closed loop: ``lax.scan`` over recorded instants, fixed-step RK4 inside.
+
+*continuous*: the controller is evaluated in every RK4 stage and its state integrated with the plant.
+*sampled*: every ``sample_time`` the controller reads the plant, its output is held (zero-order hold)
+while the plant and reference are integrated over ``sample_time/dt`` RK4 substeps, and its own state
+advances by its discrete ``update``.
+
+Divergence (a non-finite state, or |plant state| > ``divergence_limit``) freezes the state; the
+result keeps every record before it and says when it happened.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from neurotrack.sim.closed_loop import ClosedLoop, State
+from neurotrack.sim.integrate import rk4_step
+
+Array = jax.Array
+
+
+def _finite(tree: Any) -> Array:
+    leaves = [jnp.all(jnp.isfinite(x)) for x in jax.tree_util.tree_leaves(tree)]
+    return jnp.all(jnp.stack(leaves)) if leaves else jnp.asarray(True)
+
+
+def _continuous_step(loop: ClosedLoop, s: State, t: Array) -> tuple[State, dict[str, Array]]:
+    dt = loop.sim.dt
+    k1, u, signals = loop.derivative(s, t)
+    rec = loop.record(s, t, u, signals, k1)
+    s_next = rk4_step(lambda x, tt: loop.derivative(x, tt)[0], s, t, dt, k1=k1)
+    return s_next, rec
+
+
+def _sampled_step(loop: ClosedLoop, s: State, t: Array) -> tuple[State, dict[str, Array]]:
+    sim = loop.sim
+    u, cdot, signals, _ = loop.control(s, t)
+    rec = loop.record(s, t, u, signals)
+
+    def held(x: State, tt: Array) -> State:  # plant and reference under the held input
+        return {"plant": loop.plant.dynamics(x["plant"], u, tt), "ref": loop.reference.derivative(x["ref"], tt)}
+
+    def sub(i: Array, x: State) -> State:
+        return rk4_step(held, x, t + i * sim.dt, sim.dt)
+
+    moved = jax.lax.fori_loop(0, sim.substeps, sub, {"plant": s["plant"], "ref": s["ref"]})
+    ctrl = loop.controller.update(s["ctrl"], cdot, sim.sample_time)
+    return {"plant": moved["plant"], "ctrl": ctrl, "ref": moved["ref"]}, rec
+
+
+def _step(loop: ClosedLoop, s: State, t: Array) -> tuple[State, dict[str, Array]]:
+    return (_sampled_step if loop.sim.mode == "sampled" else _continuous_step)(loop, s, t)
+
+
+def run_loop(loop: ClosedLoop, s0: State | None = None) -> dict[str, Any]:
+    """The whole run as one traceable function (jit / vmap it)."""
+    sim = loop.sim
+    m, h = sim.steps_per_record, sim.base_dt
+    s0 = loop.initial_state() if s0 is None else s0
+
+    def chunk(carry: tuple, j: Array) -> tuple[tuple, dict[str, Array]]:
+        s, bad, j_bad = carry
+        k0 = j * m
+        s1, rec = _step(loop, s, k0 * h)
+        s1 = jax.lax.fori_loop(1, m, lambda i, x: _step(loop, x, (k0 + i) * h)[0], s1)
+        now_bad = ~_finite(s1) | (jnp.max(jnp.abs(s1["plant"])) > loop.sim.divergence_limit)
+        newly = now_bad & ~bad
+        s_keep = jax.tree_util.tree_map(lambda a, b: jnp.where(bad | now_bad, a, b), s, s1)
+        return (s_keep, bad | now_bad, jnp.where(newly, j, j_bad)), rec
+
+    init = (s0, jnp.asarray(False), jnp.asarray(sim.n_records, dtype=jnp.int32))
+    (s_end, bad, j_bad), recs = jax.lax.scan(chunk, init, jnp.arange(sim.n_records, dtype=jnp.int32))
+    t_end = jnp.asarray(sim.n_records * m * h, float)
+    if sim.mode == "sampled":
+        u, _, signals, _ = loop.control(s_end, t_end)
+        last = loop.record(s_end, t_end, u, signals)
+    else:
+        sdot, u, signals = loop.derivative(s_end, t_end)
+        last = loop.record(s_end, t_end, u, signals, sdot)
+    recs = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a, b[None]]), recs, last)
+    return {"records": recs, "final": s_end, "diverged": bad, "diverged_record": j_bad}
+
+
+@dataclass
+class RawRun:
+    """What ``simulate`` returns before it becomes a Result: numpy arrays, timings."""
+
+    records: dict[str, np.ndarray]
+    final: Any
+    diverged: np.ndarray
+    diverged_record: np.ndarray
+    compile_time_s: float
+    wall_time_s: float
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+_COMPILED: dict[Any, Any] = {}
+
+
+def _signature(tree: Any) -> Any:
+    leaves, treedef = jax.tree_util.tree_flatten(tree)
+    return treedef, tuple((np.shape(x), np.result_type(x).str) for x in leaves)
+
+
+def compiled(fn: Any, *args: Any) -> tuple[Any, float]:
+    """AOT-compile ``fn`` for ``args`` once per structure/shape, return (executable, compile seconds)."""
+    key = (fn, _signature(args))
+    if key in _COMPILED:
+        return _COMPILED[key], 0.0
+    t0 = time.perf_counter()
+    exe = jax.jit(fn).lower(*args).compile()
+    _COMPILED[key] = exe
+    return exe, time.perf_counter() - t0
+
+
+def _timed(fn: Any, *args: Any) -> RawRun:
+    exe, t_compile = compiled(fn, *args)
+    t0 = time.perf_counter()
+    out = jax.block_until_ready(exe(*args))
+    wall = time.perf_counter() - t0
+    return RawRun(records={k: np.asarray(v) for k, v in out["records"].items()},
+                  final=jax.tree_util.tree_map(np.asarray, out["final"]),
+                  diverged=np.asarray(out["diverged"]), diverged_record=np.asarray(out["diverged_record"]),
+                  compile_time_s=t_compile, wall_time_s=wall)
+
+
+def simulate(loop: ClosedLoop) -> RawRun:
+    """One run, compiled once per loop structure."""
+    return _timed(run_loop, loop)
+
+
+def _batched_run(loops: ClosedLoop) -> dict[str, Any]:
+    return jax.vmap(run_loop)(loops)
+
+
+def stack(loops: list[ClosedLoop]) -> ClosedLoop:
+    """N descriptions of one structure -> one description whose leaves have a leading batch axis."""
+    return jax.tree_util.tree_map(lambda *xs: jnp.stack([jnp.asarray(x) for x in xs]), *loops)
+
+
+def simulate_batch(loops: list[ClosedLoop] | ClosedLoop) -> RawRun:
+    """N runs in one vmapped program; ``loops`` is a list, or an already stacked description."""
+    stacked = stack(loops) if isinstance(loops, list) else loops
+    return _timed(_batched_run, stacked)
