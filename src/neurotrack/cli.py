@@ -52,6 +52,15 @@ def run(name: str, set_: SetOpt = None,
         raise typer.Exit(3)
 
 
+def _register_commands() -> None:
+    from neurotrack.commands import register_all
+
+    register_all(app)
+
+
+_register_commands()
+
+
 def main() -> None:
     """Entry point: user errors become one line on stderr and their exit code, never a traceback."""
     try:

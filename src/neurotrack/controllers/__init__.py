@@ -1,6 +1,8 @@
-"""Controllers, each registered by kind."""
+"""Controllers, each registered by kind (every module here is imported on first lookup)."""
 
-from neurotrack.controllers import mlp_computed_torque  # noqa: F401
+from neurotrack._autoload import import_submodules
 from neurotrack.controllers.base import Controller
+
+import_submodules(__name__, __path__)
 
 __all__ = ["Controller"]

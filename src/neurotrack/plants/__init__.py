@@ -1,6 +1,8 @@
-"""Plants, each registered by kind."""
+"""Plants, each registered by kind (every module here is imported on first lookup)."""
 
-from neurotrack.plants import diffdrive  # noqa: F401
+from neurotrack._autoload import import_submodules
 from neurotrack.plants.base import Plant
+
+import_submodules(__name__, __path__)
 
 __all__ = ["Plant"]

@@ -1,6 +1,8 @@
-"""Reference trajectories, each registered by kind."""
+"""Reference trajectories, each registered by kind (every module here is imported on first lookup)."""
 
-from neurotrack.references import paths, velocity_profile  # noqa: F401
+from neurotrack._autoload import import_submodules
 from neurotrack.references.base import Reference, RefView
+
+import_submodules(__name__, __path__)
 
 __all__ = ["Reference", "RefView"]
