@@ -37,10 +37,19 @@ def option(default: Any, *, key: str | None = None, choices: tuple | None = None
 def system(cls: type) -> type:
     """Make ``cls`` a frozen dataclass registered as a pytree (params as leaves, options static)."""
     cls = dataclasses.dataclass(frozen=True, eq=False)(cls)
+    cls.__post_init__ = _arrays_from_sequences
     data = [f.name for f in dataclasses.fields(cls) if not f.metadata.get("static", False)]
     meta = [f.name for f in dataclasses.fields(cls) if f.metadata.get("static", False)]
     jax.tree_util.register_dataclass(cls, data_fields=data, meta_fields=meta)
     return cls
+
+
+def _arrays_from_sequences(self: Any) -> None:
+    """Tuple/list values of numeric fields become float64 arrays (defaults are written as tuples)."""
+    for f in dataclasses.fields(self):
+        value = getattr(self, f.name)
+        if not f.metadata.get("static", False) and isinstance(value, tuple | list):
+            object.__setattr__(self, f.name, np.asarray(value, dtype=np.float64))
 
 
 def config_key(f: dataclasses.Field) -> str:

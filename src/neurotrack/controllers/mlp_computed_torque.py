@@ -48,6 +48,8 @@ class MLPComputedTorque(Controller):
     init_scale: float = param(0.5, key="network.init_scale", check="nonneg",
                               doc="V̂(0) ~ U(−s, s), Ŵ(0) = 0")
     seed: int = param(0, key="network.seed", doc="seed of V̂(0)")
+    W0: Array = param((), key="network.W0", doc="initial Ŵ (n_hidden x 2); empty: zeros")
+    V0: Array = param((), key="network.V0", doc="initial V̂ (6 x n_hidden); empty: seeded uniform")
     n_hidden: int = option(8, key="network.n_hidden", check="positive", doc="hidden units (paper: 8)")
     augmented: bool = option(True, key="network.augmented", doc="Lewis' σ̂'V̂ᵀx correction term")
     ideal_W: Array = param((), key="lyapunov.ideal_W", doc="ideal output weights, if known (tests)")
@@ -60,11 +62,23 @@ class MLPComputedTorque(Controller):
     def validate(self, where: str) -> None:
         if self.n_hidden < 1:
             raise ConfigError(f"{where}.network.n_hidden: must be >= 1, got {self.n_hidden}")
+        for name, key, shape in (("W0", "network.W0", (self.n_hidden, 2)),
+                                 ("V0", "network.V0", (self.n_in, self.n_hidden)),
+                                 ("ideal_W", "lyapunov.ideal_W", (self.n_hidden, 2)),
+                                 ("ideal_V", "lyapunov.ideal_V", (self.n_in, self.n_hidden))):
+            value = jnp.asarray(getattr(self, name))
+            if value.size and value.shape != shape:
+                raise ConfigError(f"{where}.{key}: expected shape {shape[0]}x{shape[1]}, got "
+                                  f"{'x'.join(map(str, value.shape))}")
 
     def initial_state(self, plant: DiffDrive) -> dict[str, Array]:
-        key = jax.random.PRNGKey(self.seed)
-        V0 = self.init_scale * jax.random.uniform(key, (self.n_in, self.n_hidden), minval=-1.0, maxval=1.0)
-        return {"W": jnp.zeros((self.n_hidden, 2)), "V": V0}
+        if jnp.size(self.V0):
+            V0 = jnp.asarray(self.V0, float)
+        else:
+            key = jax.random.PRNGKey(self.seed)
+            V0 = self.init_scale * jax.random.uniform(key, (self.n_in, self.n_hidden), minval=-1.0, maxval=1.0)
+        W0 = jnp.asarray(self.W0, float) if jnp.size(self.W0) else jnp.zeros((self.n_hidden, 2))
+        return {"W": W0, "V": V0}
 
     def commanded(self, q: Array, nu: Array, ref: RefView) -> tuple[Array, Array, Array]:
         """(v_c, v̇_c, e_p): v̇_c is the exact rate along q̇ = S(q)ν and the reference's motion."""

@@ -1,12 +1,18 @@
 """``velocity_profile``: a unicycle driven by piecewise v_r(t), ω_r(t), its pose integrated with the run.
 
-Each row of ``segments`` is ``[duration, v0, v1, w0, w1, turn]``: over the segment v and ω blend from
-their start to end values by a half cosine, and a raised-cosine bump adds ``turn`` radians to the
-heading. After the last segment the final values hold. Hoang 2013 (001): straight run, U-turn of
-radius 1.5 m, return.
+Each row of ``segments`` is ``[duration, v0, v1, w0, w1, turn, curvature]``: over the segment v and ω
+blend from their start to end values by a half cosine, a raised-cosine bump adds ``turn`` radians to
+the heading, and ``curvature`` adds κ·v to ω (an arc of radius 1/κ whatever the speed). After the
+last segment the final values hold.
+
+Hoang 2013 (001) by default: a cosine start to 0.5 m/s, a straight run, a U-turn on an arc of radius
+1.5 m (the paper's ω_r = v_r/1.5; at 0.5 m/s it takes 3π s), the return run, a cosine stop at 50 s.
+This spans x ∈ [0, 12.75], y ∈ [0, 3] as the paper's figure does.
 """
 
 from __future__ import annotations
+
+import math
 
 import jax
 import jax.numpy as jnp
@@ -18,12 +24,13 @@ from neurotrack.registry import register
 
 Array = jax.Array
 
+_U_TURN = 3.0 * math.pi   # half a circle of radius 1.5 m at 0.5 m/s
 _HOANG = (
-    (5.0, 0.0, 0.5, 0.0, 0.0, 0.0),
-    (20.0, 0.5, 0.5, 0.0, 0.0, 0.0),
-    (10.0, 0.5, 0.5, 0.0, 0.0, 3.141592653589793),
-    (10.0, 0.5, 0.5, 0.0, 0.0, 0.0),
-    (5.0, 0.5, 0.0, 0.0, 0.0, 0.0),
+    (5.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0),
+    (20.0, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0),
+    (_U_TURN, 0.5, 0.5, 0.0, 0.0, 0.0, 1.0 / 1.5),
+    (20.0 - _U_TURN, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0),
+    (5.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0),
 )
 
 
@@ -32,7 +39,7 @@ _HOANG = (
 class VelocityProfile(Reference):
     """Unicycle reference q̇_r = S(θ_r)(v_r(t), ω_r(t)) from ``pose0``."""
 
-    segments: Array = param(_HOANG, shape=(-1, 6), doc="rows [duration, v0, v1, w0, w1, turn]")
+    segments: Array = param(_HOANG, shape=(-1, 7), doc="rows [duration, v0, v1, w0, w1, turn, curvature]")
     pose0: Array = param((0.0, 0.0, 0.0), shape=(3,), doc="initial reference pose (x, y, θ)")
 
     def validate(self, where: str) -> None:
@@ -45,11 +52,12 @@ class VelocityProfile(Reference):
         dur = seg[:, 0]
         starts = jnp.concatenate([jnp.zeros(1), jnp.cumsum(dur)[:-1]])
         i = jnp.clip(jnp.searchsorted(starts, t, side="right") - 1, 0, seg.shape[0] - 1)
-        d, v0, v1, w0, w1, turn = (seg[i, k] for k in range(6))
+        d, v0, v1, w0, w1, turn, kappa = (seg[i, k] for k in range(7))
         tau = jnp.clip(t - starts[i], 0.0, d)
         blend = 0.5 * (1.0 - jnp.cos(jnp.pi * tau / d))
         bump = (turn / d) * (1.0 - jnp.cos(2.0 * jnp.pi * tau / d))
-        return jnp.stack([v0 + (v1 - v0) * blend, w0 + (w1 - w0) * blend + bump])
+        v = v0 + (v1 - v0) * blend
+        return jnp.stack([v, w0 + (w1 - w0) * blend + bump + kappa * v])
 
     def initial_state(self) -> Array:
         return jnp.asarray(self.pose0, dtype=float)

@@ -105,7 +105,7 @@ _COMPILED: dict[Any, Any] = {}
 
 def _signature(tree: Any) -> Any:
     leaves, treedef = jax.tree_util.tree_flatten(tree)
-    return treedef, tuple((np.shape(x), np.result_type(x).str) for x in leaves)
+    return treedef, tuple((np.shape(x), np.asarray(x).dtype.str) for x in leaves)
 
 
 def compiled(fn: Any, *args: Any) -> tuple[Any, float]:

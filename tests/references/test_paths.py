@@ -1,0 +1,65 @@
+"""Every reference kind: pose, velocity and their derivatives agree with finite differences."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from neurotrack.references.paths import Circle, Lemniscate, Line
+from neurotrack.references.velocity_profile import VelocityProfile
+from neurotrack.sim.integrate import rk4_step
+
+PATHS = [Line(), Circle(radius=1.5, period=12.0, center=(1.0, -1.0), phase0=0.3),
+         Circle(direction=-1.0, heading="spin", heading_rate=-0.4), Lemniscate(a=2.0, period=20.0)]
+
+
+@pytest.mark.parametrize("ref", PATHS, ids=lambda r: f"{r.kind}-{r.heading}")
+def test_path_velocities_match_finite_differences(ref):
+    z = ref.initial_state()
+    h = 1e-5
+    for t in (0.3, 2.0, 7.7):
+        s0, s1, s2 = (ref.sample(z, jnp.asarray(t + d)) for d in (-h, 0.0, h))
+        pose_dot = (s2["pose"] - s0["pose"]) / (2 * h)
+        th, (v, w) = s1["pose"][2], s1["vel"]
+        np.testing.assert_allclose(pose_dot[2], w, rtol=1e-6, atol=1e-8)
+        if ref.heading == "tangent":   # a unicycle-feasible path: q̇_r = S(θ_r) ν_r
+            np.testing.assert_allclose(pose_dot[:2], [v * np.cos(th), v * np.sin(th)], rtol=1e-6, atol=1e-8)
+        else:
+            np.testing.assert_allclose(np.hypot(*pose_dot[:2]), v, rtol=1e-6)
+
+
+def test_rate_gives_exact_second_derivative():
+    from neurotrack.references.base import RefView
+
+    ref = Circle(radius=2.0, period=10.0)
+    z = ref.initial_state()
+
+    def pose_dot(t):
+        return RefView(ref, z, t).rate(lambda s: s["pose"])[1]
+
+    t = jnp.asarray(1.3)
+    qd = pose_dot(t)
+    th, (v, w) = ref.sample(z, t)["pose"][2], ref.sample(z, t)["vel"]
+    np.testing.assert_allclose(qd, [v * jnp.cos(th), v * jnp.sin(th), w], rtol=1e-12)
+    acc = jax.jvp(pose_dot, (t,), (jnp.ones_like(t),))[1]
+    # centripetal: |p̈| = R (2π/T)²
+    np.testing.assert_allclose(float(jnp.linalg.norm(acc[:2])), 2.0 * (2 * np.pi / 10.0) ** 2, rtol=1e-10)
+
+
+def test_velocity_profile_segments_and_u_turn():
+    ref = VelocityProfile()   # Hoang 2013: straight run, U-turn of radius 1.5 m, return
+    v = np.array([ref.velocity(jnp.asarray(t))[0] for t in (0.0, 2.5, 5.0, 30.0, 47.5, 50.0, 60.0)])
+    np.testing.assert_allclose(v, [0.0, 0.25, 0.5, 0.5, 0.25, 0.0, 0.0], atol=1e-12)
+    dt = 1e-3
+
+    def step(z, k):
+        z = rk4_step(ref.derivative, z, k * dt, dt)
+        return z, z
+
+    z, path = jax.lax.scan(step, ref.initial_state(), jnp.arange(50_000))
+    # ω_r steps at the arc's ends, so RK4 is first order there: 1e-4 rad at dt = 1 ms
+    np.testing.assert_allclose(float(z[2]), np.pi, atol=1e-4)          # turned exactly π
+    np.testing.assert_allclose(float(path[:, 1].max()), 3.0, atol=1e-3)     # U-turn of radius 1.5 m
+    np.testing.assert_allclose(float(path[:, 0].max()), 12.75, atol=1e-3)   # the paper's x ∈ [0, 12.75]

@@ -1,0 +1,75 @@
+"""Scenario files, names and dotted overrides."""
+
+from __future__ import annotations
+
+import pytest
+
+from neurotrack.errors import ConfigError
+from neurotrack.scenarios.loader import apply_overrides, list_scenarios, load_scenario, parse_override
+
+
+def test_bundled_scenarios_are_listed_and_build():
+    names = [n for n, _ in list_scenarios()]
+    assert "wmr-mlp-computed-torque" in names and "wmr-mlp-computed-torque-paper-gains" in names
+    for name in names:
+        sc = load_scenario(name)
+        assert sc.description, f"{name} has no description"
+
+
+def test_overrides_change_values_and_reset_on_kind_change():
+    sc = load_scenario("wmr-mlp-computed-torque", ["controller.gains.K4=7", "plant.mass=12",
+                                                   "reference.kind=circle", "reference.radius=2.5"])
+    assert float(sc.loop.controller.K4) == 7.0 and float(sc.loop.plant.mass) == 12.0
+    assert sc.loop.reference.kind == "circle" and float(sc.loop.reference.radius) == 2.5
+    assert "start" not in sc.table["reference"]   # the line's keys went with the line
+
+
+def test_parse_override_reads_toml_values():
+    assert parse_override("a.b=1e-3") == ("a.b", 1e-3)
+    assert parse_override("a.b=[1, 2]") == ("a.b", [1, 2])
+    assert parse_override("a.kind=circle") == ("a.kind", "circle")
+    assert parse_override("a.flag=false") == ("a.flag", False)
+
+
+@pytest.mark.parametrize(("override", "message"), [
+    ("controller.gains.K9=1", "unknown key 'controller.gains.K9'"),
+    ("plant.mass=abc", "plant.mass: expected a number"),
+    ("plantmass", "expected KEY=VALUE"),
+    ("robot.mass=1", "unknown section 'robot'"),
+    ("reference.kind=spiral", "unknown reference kind 'spiral'"),
+    ("sim.dt=-0.1", "sim.dt: must be positive"),
+    ("sim.record_dt=0.0015", "sim.record_dt: 0.0015 must be a whole multiple of dt"),
+    ("sim.mode=fast", "sim.mode: 'fast' is not one of"),
+    ("plant.kind=nonexistent", "unknown plant kind 'nonexistent'"),
+])
+def test_bad_overrides_name_the_problem(override, message):
+    with pytest.raises(ConfigError, match=message):
+        load_scenario("wmr-mlp-computed-torque", [override])
+
+
+def test_files_unknown_names_and_malformed_toml(tmp_path):
+    with pytest.raises(ConfigError, match="unknown scenario 'no-such'"):
+        load_scenario("no-such")
+    with pytest.raises(ConfigError, match="does not exist"):
+        load_scenario(str(tmp_path / "missing.toml"))
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[plant\nkind = 'diffdrive'")
+    with pytest.raises(ConfigError, match="malformed TOML"):
+        load_scenario(str(bad))
+    incomplete = tmp_path / "incomplete.toml"
+    incomplete.write_text("[plant]\nkind = 'diffdrive'\n")
+    with pytest.raises(ConfigError, match=r"missing table \[controller\]"):
+        load_scenario(str(incomplete))
+    extra = tmp_path / "extra.toml"
+    extra.write_text("colour = 'red'\n")
+    with pytest.raises(ConfigError, match="unknown top-level key 'colour'"):
+        load_scenario(str(extra))
+
+
+def test_resolved_toml_loads_back(tmp_path):
+    sc = load_scenario("wmr-mlp-computed-torque", ["plant.mass=11"])
+    path = tmp_path / "resolved.toml"
+    path.write_text(sc.to_toml())
+    again = load_scenario(str(path))
+    assert float(again.loop.plant.mass) == 11.0 and again.name == sc.name
+    assert apply_overrides({"plant": {"kind": "diffdrive"}}, [])["plant"] == {"kind": "diffdrive"}

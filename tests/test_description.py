@@ -1,0 +1,44 @@
+"""Descriptions built from config tables: every bad input names its key."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from neurotrack.controllers.mlp_computed_torque import MLPComputedTorque
+from neurotrack.description import build, to_table
+from neurotrack.errors import ConfigError
+from neurotrack.plants.diffdrive import DiffDrive
+
+
+def test_build_defaults_and_roundtrip():
+    plant = build(DiffDrive, {"mass": 12}, "plant")
+    assert float(plant.mass) == 12.0 and plant.pose0.shape == (3,)
+    again = build(DiffDrive, to_table(plant), "plant")
+    assert float(again.mass) == 12.0 and np.array_equal(again.pose0, plant.pose0)
+
+
+@pytest.mark.parametrize(("table", "message"), [
+    ({"mas": 1.0}, "unknown key 'plant.mas'"),
+    ({"mass": "heavy"}, "plant.mass: expected a number"),
+    ({"mass": True}, "plant.mass: expected a number"),
+    ({"mass": -1.0}, "plant.mass: must be positive"),
+    ({"pose0": [1.0, 2.0]}, "plant.pose0: expected shape 3"),
+    ({"pose0": "origin"}, "plant.pose0: expected a number or a list"),
+    ({"friction_viscous": [1.0, -1.0]}, "plant.friction_viscous: must be non-negative"),
+])
+def test_bad_plant_values_name_the_key(table, message):
+    with pytest.raises(ConfigError, match=message.replace("(", r"\(")):
+        build(DiffDrive, table, "plant")
+
+
+def test_grouped_keys_and_static_options():
+    ctrl = build(MLPComputedTorque, {"gains": {"K4": 2}, "network": {"n_hidden": 4}}, "controller")
+    assert float(ctrl.K4) == 2.0 and ctrl.n_hidden == 4
+    assert to_table(ctrl)["gains"]["K4"] == 2.0
+    with pytest.raises(ConfigError, match="controller.network.n_hidden: expected an integer"):
+        build(MLPComputedTorque, {"network": {"n_hidden": 4.5}}, "controller")
+    with pytest.raises(ConfigError, match="controller.lyapunov.terms: 'all' is not one of"):
+        build(MLPComputedTorque, {"lyapunov": {"terms": "all"}}, "controller")
+    with pytest.raises(ConfigError, match="controller.network.V0: expected shape 6x4"):
+        build(MLPComputedTorque, {"network": {"n_hidden": 4, "V0": [[0.0] * 3] * 6}}, "controller")
