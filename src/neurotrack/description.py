@@ -36,8 +36,9 @@ def option(default: Any, *, key: str | None = None, choices: tuple | None = None
 
 def system(cls: type) -> type:
     """Make ``cls`` a frozen dataclass registered as a pytree (params as leaves, options static)."""
+    if "__post_init__" not in cls.__dict__:
+        cls.__post_init__ = _arrays_from_sequences  # set before dataclass() so __init__ calls it
     cls = dataclasses.dataclass(frozen=True, eq=False)(cls)
-    cls.__post_init__ = _arrays_from_sequences
     data = [f.name for f in dataclasses.fields(cls) if not f.metadata.get("static", False)]
     meta = [f.name for f in dataclasses.fields(cls) if f.metadata.get("static", False)]
     jax.tree_util.register_dataclass(cls, data_fields=data, meta_fields=meta)

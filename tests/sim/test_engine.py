@@ -93,3 +93,17 @@ def test_divergence_is_detected_and_the_run_keeps_what_it_had():
     assert 1.9 < res.t_diverged < 2.05          # blow-up at t = 2
     assert np.all(np.isfinite(res["x"])) and res.t[-1] < res.t_diverged
     assert res.metrics()["diverged"] is True
+
+
+def test_noise_and_jitter_perturb_sampled_runs_reproducibly():
+    base = [*SHORT, "sim.mode=sampled", "sim.sample_time=0.01"]
+    clean = run_scenario("wmr-mlp-computed-torque", base)
+    noisy = run_scenario("wmr-mlp-computed-torque", [*base, "sim.noise_std=0.01", "sim.jitter=0.5"])
+    again = run_scenario("wmr-mlp-computed-torque", [*base, "sim.noise_std=0.01", "sim.jitter=0.5"])
+    other = run_scenario("wmr-mlp-computed-torque", [*base, "sim.noise_std=0.01", "sim.jitter=0.5",
+                                                     "sim.noise_seed=1"])
+    np.testing.assert_array_equal(noisy["x"], again["x"])              # seeded: replayable
+    assert 1e-5 < np.max(np.abs(noisy["x"] - clean["x"])) < 0.2       # perturbed, still tracking
+    assert np.max(np.abs(other["x"] - noisy["x"])) > 1e-6
+    with pytest.raises(Exception, match="sim.noise_std: needs sim.mode = 'sampled'"):
+        load_scenario("wmr-mlp-computed-torque", ["sim.noise_std=0.1"])

@@ -33,6 +33,10 @@ class SimSettings:
     steady_fraction: float = option(1.0 / 3.0, check="positive", doc="steady window: the last fraction")
     divergence_limit: float = param(1e6, check="positive", doc="|plant state| beyond this is divergence")
     lyapunov_rate: bool = option(False, doc="record V̇ along the vector field (jvp, continuous mode)")
+    noise_std: float = param(0.0, check="nonneg", doc="std of Gaussian noise on every measurement (sampled)")
+    noise_seed: int = param(0, doc="seed of the measurement noise")
+    jitter: float = param(0.0, check="nonneg",
+                          doc="input latency jitter: each new input applies after U(0, jitter)·sample_time (sampled)")
 
     def validate(self, where: str) -> None:
         if self.dt > self.t_final:
@@ -41,6 +45,12 @@ class SimSettings:
             self._ratio(self.sample_time, self.dt, f"{where}.sample_time", "dt")
         self._ratio(self.record_dt, self.base_dt, f"{where}.record_dt",
                     "sample_time" if self.mode == "sampled" else "dt")
+        if self.mode != "sampled":
+            for name in ("noise_std", "jitter"):
+                if float(getattr(self, name)) > 0:
+                    raise ConfigError(f"{where}.{name}: needs sim.mode = 'sampled' (the controller samples)")
+        if not 0.0 <= float(self.jitter) <= 1.0:
+            raise ConfigError(f"{where}.jitter: a fraction of the sample period in [0, 1], got {float(self.jitter)}")
         if not 0.0 < self.steady_fraction <= 1.0:
             raise ConfigError(f"{where}.steady_fraction: must be in (0, 1], got {self.steady_fraction}")
 
@@ -79,12 +89,21 @@ class ClosedLoop:
     sim: SimSettings
 
     def initial_state(self) -> State:
-        return {"plant": self.plant.initial_state(), "ctrl": self.controller.initial_state(self.plant),
-                "ref": self.reference.initial_state()}
+        s = {"plant": self.plant.initial_state(), "ctrl": self.controller.initial_state(self.plant),
+             "ref": self.reference.initial_state()}
+        if self.sim.mode == "sampled":  # the input on hold from the last period (latency jitter)
+            s["hold"] = jnp.zeros(len(self.plant.input_names))
+        return s
 
-    def control(self, s: State, t: Array) -> tuple[Array, Any, dict[str, Array], RefView]:
-        """Measure, sample the reference, run the controller; u saturated by the plant."""
+    def control(self, s: State, t: Array, noise_key: Array | None = None
+                ) -> tuple[Array, Any, dict[str, Array], RefView]:
+        """Measure (with noise when a key is given), sample the reference, run the controller; u saturated."""
         y = self.plant.measure(s["plant"])
+        if noise_key is not None:
+            leaves, treedef = jax.tree_util.tree_flatten(y)
+            keys = jax.random.split(noise_key, len(leaves))
+            y = jax.tree_util.tree_unflatten(treedef, [a + self.sim.noise_std * jax.random.normal(k, jnp.shape(a))
+                                                       for a, k in zip(leaves, keys, strict=True)])
         rv = RefView(self.reference, s["ref"], t)
         u, cdot, signals = self.controller.step(s["ctrl"], y, rv, self.plant)
         return self.plant.saturate(u), cdot, signals, rv

@@ -38,37 +38,46 @@ def _continuous_step(loop: ClosedLoop, s: State, t: Array) -> tuple[State, dict[
     return s_next, rec
 
 
-def _sampled_step(loop: ClosedLoop, s: State, t: Array) -> tuple[State, dict[str, Array]]:
+def _sampled_step(loop: ClosedLoop, s: State, k: Array) -> tuple[State, dict[str, Array]]:
     sim = loop.sim
-    u, cdot, signals, _ = loop.control(s, t)
+    t = k * sim.sample_time
+    key = jax.random.fold_in(jax.random.PRNGKey(sim.noise_seed), k)
+    noise_key, jitter_key = jax.random.split(key)
+    u, cdot, signals, _ = loop.control(s, t, noise_key)
     rec = loop.record(s, t, u, signals)
+    # the new input takes over after a random latency (whole substeps); before that the old one holds
+    delay = jnp.floor(jax.random.uniform(jitter_key) * sim.jitter * sim.substeps)
 
-    def held(x: State, tt: Array) -> State:  # plant and reference under the held input
-        return {"plant": loop.plant.dynamics(x["plant"], u, tt), "ref": loop.reference.derivative(x["ref"], tt)}
+    def held(x: State, tt: Array, v: Array) -> State:
+        return {"plant": loop.plant.dynamics(x["plant"], v, tt), "ref": loop.reference.derivative(x["ref"], tt)}
 
     def sub(i: Array, x: State) -> State:
-        return rk4_step(held, x, t + i * sim.dt, sim.dt)
+        v = jnp.where(i < delay, s["hold"], u)
+        return rk4_step(lambda xx, tt: held(xx, tt, v), x, t + i * sim.dt, sim.dt)
 
     moved = jax.lax.fori_loop(0, sim.substeps, sub, {"plant": s["plant"], "ref": s["ref"]})
     ctrl = loop.controller.update(s["ctrl"], cdot, sim.sample_time)
-    return {"plant": moved["plant"], "ctrl": ctrl, "ref": moved["ref"]}, rec
+    return {"plant": moved["plant"], "ctrl": ctrl, "ref": moved["ref"], "hold": u}, rec
 
 
-def _step(loop: ClosedLoop, s: State, t: Array) -> tuple[State, dict[str, Array]]:
-    return (_sampled_step if loop.sim.mode == "sampled" else _continuous_step)(loop, s, t)
+def _step(loop: ClosedLoop, s: State, k: Array) -> tuple[State, dict[str, Array]]:
+    """Advance one engine step (one dt, or one controller period), from step index ``k``."""
+    if loop.sim.mode == "sampled":
+        return _sampled_step(loop, s, k)
+    return _continuous_step(loop, s, k * loop.sim.dt)
 
 
 def run_loop(loop: ClosedLoop, s0: State | None = None) -> dict[str, Any]:
     """The whole run as one traceable function (jit / vmap it)."""
     sim = loop.sim
-    m, h = sim.steps_per_record, sim.base_dt
+    m, h = sim.steps_per_record, sim.base_dt  # steps per record, seconds per step
     s0 = loop.initial_state() if s0 is None else s0
 
     def chunk(carry: tuple, j: Array) -> tuple[tuple, dict[str, Array]]:
         s, bad, j_bad = carry
         k0 = j * m
-        s1, rec = _step(loop, s, k0 * h)
-        s1 = jax.lax.fori_loop(1, m, lambda i, x: _step(loop, x, (k0 + i) * h)[0], s1)
+        s1, rec = _step(loop, s, k0)
+        s1 = jax.lax.fori_loop(1, m, lambda i, x: _step(loop, x, k0 + i)[0], s1)
         now_bad = ~_finite(s1) | (jnp.max(jnp.abs(s1["plant"])) > loop.sim.divergence_limit)
         newly = now_bad & ~bad
         s_keep = jax.tree_util.tree_map(lambda a, b: jnp.where(bad | now_bad, a, b), s, s1)
