@@ -23,7 +23,7 @@ from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.kinematic.kanayama import kanayama, kanayama_lyapunov, pose_error
 from neurotrack.networks.mlp import lewis_rates, mlp_forward
-from neurotrack.plants.diffdrive import DiffDrive, input_matrix_inv, selector
+from neurotrack.plants.diffdrive import DiffDrive, pose_rate, wheel_torques
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
 
@@ -87,7 +87,7 @@ class MLPComputedTorque(Controller):
             e_p = pose_error(q, r["pose"])
             return kanayama(e_p, r["vel"], self.K1, self.K2, self.K3), e_p
 
-        (v_c, e_p), (v_c_dot, _) = ref.rate(law, (q,), (selector(q[2]) @ nu,))
+        (v_c, e_p), (v_c_dot, _) = ref.rate(law, (q,), (pose_rate(q[2], nu),))
         return v_c, v_c_dot, e_p
 
     def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: DiffDrive
@@ -103,7 +103,7 @@ class MLPComputedTorque(Controller):
         gamma = -self.Kz * (z_norm + self.ZB) * e_c
         tau_bar = self.K4 * e_c + f_hat - gamma
         # Geometry (r, L) is known to the controller; friction, mass and disturbance are not.
-        tau = input_matrix_inv(plant.wheel_radius, plant.half_axle) @ tau_bar
+        tau = wheel_torques(tau_bar, plant.wheel_radius, plant.half_axle)
         signals = {
             "v_c": v_c[0], "omega_c": v_c[1], "ec_v": e_c[0], "ec_omega": e_c[1],
             "e1": e_p[0], "e2": e_p[1], "e3": e_p[2],
@@ -116,7 +116,7 @@ class MLPComputedTorque(Controller):
         q, nu = y["q"], y["nu"]
         v_c, _, e_p = self.commanded(q, nu, ref)
         e_c = v_c - nu
-        V = 0.5 * e_c @ (plant.mass_matrix() @ e_c)
+        V = 0.5 * (plant.mass * e_c[0] ** 2 + plant.inertia * e_c[1] ** 2)
         if self.lyapunov_terms == "full":
             V = V + kanayama_lyapunov(e_p, self.K2)
         if jnp.size(self.ideal_W):

@@ -26,6 +26,21 @@ def selector(theta: Array) -> Array:
     return jnp.array([[c, 0.0], [s, 0.0], [0.0, 1.0]])
 
 
+def pose_rate(theta: Array, nu: Array) -> Array:
+    """q̇ = S(q) ν written out (a tiny matmul is a separate kernel call on CPU; this fuses)."""
+    return jnp.stack([nu[0] * jnp.cos(theta), nu[0] * jnp.sin(theta), nu[1]])
+
+
+def wheel_torques(tau_bar: Array, wheel_radius: Array, half_axle: Array) -> Array:
+    """τ = B̄⁻¹ τ̄ written out: (r/2)(F + M/L, F − M/L)."""
+    return 0.5 * wheel_radius * jnp.stack([tau_bar[0] + tau_bar[1] / half_axle, tau_bar[0] - tau_bar[1] / half_axle])
+
+
+def generalized_force(tau: Array, wheel_radius: Array, half_axle: Array) -> Array:
+    """τ̄ = B̄ τ written out: ((τ_r + τ_l)/r, L(τ_r − τ_l)/r)."""
+    return jnp.stack([tau[0] + tau[1], half_axle * (tau[0] - tau[1])]) / wheel_radius
+
+
 def input_matrix(wheel_radius: Array, half_axle: Array) -> Array:
     """B̄ = (1/r)[[1, 1], [L, −L]]: wheel torques (right, left) to (force, moment)."""
     return jnp.array([[1.0, 1.0], [half_axle, -half_axle]]) / wheel_radius
@@ -73,8 +88,8 @@ class DiffDrive(Plant):
 
     def dynamics(self, x: Array, u: Array, t: Array) -> Array:
         nu = x[3:5]
-        qdot = selector(x[2]) @ nu
-        force = input_matrix(self.wheel_radius, self.half_axle) @ u - self.friction(nu) - self.disturbance(t)
+        qdot = pose_rate(x[2], nu)
+        force = generalized_force(u, self.wheel_radius, self.half_axle) - self.friction(nu) - self.disturbance(t)
         nudot = force / jnp.stack([jnp.asarray(self.mass, float), jnp.asarray(self.inertia, float)])
         return jnp.concatenate([qdot, nudot])
 

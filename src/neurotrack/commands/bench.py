@@ -1,0 +1,69 @@
+"""``neurotrack bench``: the benchmark table (see ``neurotrack.bench.run``)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+
+def register(app: typer.Typer) -> None:
+    app.command()(bench)
+
+
+def bench(
+    scenario: Annotated[list[str] | None, typer.Option("--scenario", help="scenario(s); default: the first paper")] = None,
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override applied to every scenario")] = None,
+    peers: Annotated[str, typer.Option(help="comma list of python,scipy,control, or none")] = "python,scipy,control",
+    batch: Annotated[str, typer.Option(help="batch sizes N, comma list, or none")] = "1,10,100,1000,10000",
+    batch_t: Annotated[float, typer.Option(help="simulated seconds of each batched run")] = 2.0,
+    out: Annotated[Path, typer.Option(help="directory for bench.json and CSV tables")] = Path("runs/bench"),
+) -> None:
+    """neurotrack vs NumPy/scipy/python-control on the same loops; batches; controller-call latency."""
+    from rich.console import Console
+    from rich.table import Table
+
+    from neurotrack.bench import run as B
+    from neurotrack.errors import ConfigError
+
+    names = scenario or ["wmr-mlp-computed-torque"]
+    which = tuple(p for p in peers.split(",") if p and p != "none")
+    bad = set(which) - {"python", "scipy", "control"}
+    if bad:
+        raise ConfigError(f"--peers: unknown peer(s) {', '.join(sorted(bad))} (known: python, scipy, control)")
+    try:
+        sizes = tuple(int(n) for n in batch.split(",") if n and n != "none")
+    except ValueError:
+        raise ConfigError(f"--batch: expected a comma list of integers, got {batch!r}") from None
+    console = Console(width=max(Console().width, 150))
+    rows, batches, latency = [], [], []
+    for name in names:
+        console.print(f"[bold]{name}[/bold]: single runs")
+        rows += B.bench_scenario(name, set_ or [], which)
+        if sizes:
+            console.print(f"[bold]{name}[/bold]: batches {sizes}")
+            batches += B.bench_batches(name, sizes, batch_t)
+        latency.append(B.controller_latency(name))
+    doc = B.write(out, rows, batches, latency)
+    t = Table(title="single run (same machine, same run)")
+    for col in ("scenario", "engine", "compile s", "run s", "µs/step", "× neurotrack", "agrees (final, rms)"):
+        t.add_column(col)
+    for r in doc["single"]:
+        ratio = r["ratio_to_neurotrack"]
+        agree = "" if r["agree"] is None else f"{'yes' if r['agree'] else 'NO'} ({r['final_err']:.1e}, {r['rms_err']:.1e})"
+        t.add_row(r["scenario"], r["engine"], f"{r['compile_s']:.2f}", f"{r['run_s']:.3f}", f"{r['per_step_us']:.2f}",
+                  "" if ratio is None else f"{ratio:.1f}", agree or r["note"])
+    console.print(t)
+    if batches:
+        tb = Table(title=f"batches of N perturbed robots ({batch_t:g} s each)")
+        for col in ("scenario", "N", "compile s", "wall s", "runs/s", "µs per robot-step"):
+            tb.add_column(col)
+        for b in batches:
+            tb.add_row(b["scenario"], str(b["N"]), f"{b['compile_s']:.1f}", f"{b['wall_s']:.3f}", f"{b['runs_per_s']:.1f}",
+                       f"{b['robot_step_us']:.3f}")
+        console.print(tb)
+    for lat in latency:
+        console.print(f"controller call from Python ({lat['scenario']}): median {lat['median_us']:.1f} µs, "
+                      f"p99 {lat['p99_us']:.1f} µs, p99.9 {lat['p999_us']:.1f} µs")
+    console.print(f"wrote {out}/bench.json, bench_single.csv, bench_batch.csv")
