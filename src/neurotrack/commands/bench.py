@@ -13,7 +13,8 @@ def register(app: typer.Typer) -> None:
 
 
 def bench(
-    scenario: Annotated[list[str] | None, typer.Option("--scenario", help="scenario(s); default: the first paper")] = None,
+    scenario: Annotated[list[str] | None,
+                        typer.Option("--scenario", help="scenario(s); default: the first paper")] = None,
     set_: Annotated[list[str] | None, typer.Option("--set", help="override applied to every scenario")] = None,
     peers: Annotated[str, typer.Option(help="comma list of python,scipy,control, or none")] = "python,scipy,control",
     batch: Annotated[str, typer.Option(help="batch sizes N, comma list, or none")] = "1,10,100,1000,10000",
@@ -24,7 +25,7 @@ def bench(
     from rich.console import Console
     from rich.table import Table
 
-    from neurotrack.bench import run as B
+    from neurotrack.bench import run as bench_run
     from neurotrack.errors import ConfigError
 
     names = scenario or ["wmr-mlp-computed-torque"]
@@ -40,18 +41,19 @@ def bench(
     rows, batches, latency = [], [], []
     for name in names:
         console.print(f"[bold]{name}[/bold]: single runs")
-        rows += B.bench_scenario(name, set_ or [], which)
+        rows += bench_run.bench_scenario(name, set_ or [], which)
         if sizes:
             console.print(f"[bold]{name}[/bold]: batches {sizes}")
-            batches += B.bench_batches(name, sizes, batch_t)
-        latency.append(B.controller_latency(name))
-    doc = B.write(out, rows, batches, latency)
+            batches += bench_run.bench_batches(name, sizes, batch_t)
+        latency.append(bench_run.controller_latency(name))
+    doc = bench_run.write(out, rows, batches, latency)
     t = Table(title="single run (same machine, same run)")
     for col in ("scenario", "engine", "compile s", "run s", "µs/step", "× neurotrack", "agrees (final, rms)"):
         t.add_column(col)
     for r in doc["single"]:
         ratio = r["ratio_to_neurotrack"]
-        agree = "" if r["agree"] is None else f"{'yes' if r['agree'] else 'NO'} ({r['final_err']:.1e}, {r['rms_err']:.1e})"
+        agree = "" if r["agree"] is None else (f"{'yes' if r['agree'] else 'NO'} "
+                                               f"({r['final_err']:.1e}, {r['rms_err']:.1e})")
         t.add_row(r["scenario"], r["engine"], f"{r['compile_s']:.2f}", f"{r['run_s']:.3f}", f"{r['per_step_us']:.2f}",
                   "" if ratio is None else f"{ratio:.1f}", agree or r["note"])
     console.print(t)
@@ -60,8 +62,8 @@ def bench(
         for col in ("scenario", "N", "compile s", "wall s", "runs/s", "µs per robot-step"):
             tb.add_column(col)
         for b in batches:
-            tb.add_row(b["scenario"], str(b["N"]), f"{b['compile_s']:.1f}", f"{b['wall_s']:.3f}", f"{b['runs_per_s']:.1f}",
-                       f"{b['robot_step_us']:.3f}")
+            tb.add_row(b["scenario"], str(b["N"]), f"{b['compile_s']:.1f}", f"{b['wall_s']:.3f}",
+                       f"{b['runs_per_s']:.1f}", f"{b['robot_step_us']:.3f}")
         console.print(tb)
     for lat in latency:
         console.print(f"controller call from Python ({lat['scenario']}): median {lat['median_us']:.1f} µs, "
