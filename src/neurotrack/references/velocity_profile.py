@@ -67,7 +67,7 @@ class VelocityProfile(Reference):
         return jnp.stack([v * jnp.cos(z[2]), v * jnp.sin(z[2]), w])
 
     def sample(self, z: Array, t: Array) -> dict[str, Array]:
-        return {"pose": z, "vel": self.velocity(t)}
+        return {"pose": z, "vel": self.velocity(t), "pose_rate": self.derivative(z, t)}
 
     def record(self, sample: dict[str, Array]) -> dict[str, Array]:
         pose, vel = sample["pose"], sample["vel"]

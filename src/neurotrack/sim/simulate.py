@@ -117,21 +117,43 @@ def _signature(tree: Any) -> Any:
     return treedef, tuple((np.shape(x), np.asarray(x).dtype.str) for x in leaves)
 
 
-def compiled(fn: Any, *args: Any) -> tuple[Any, float]:
-    """AOT-compile ``fn`` for ``args`` once per structure/shape, return (executable, compile seconds)."""
-    key = (fn, _signature(args))
+def to_precision(tree: Any, precision: str) -> Any:
+    """Cast floating leaves to float32 (and integers to int32) for a float32 run; identity for float64."""
+    if precision == "float64":
+        return tree
+
+    def cast(x: Any) -> Any:
+        a = np.asarray(x)
+        if np.issubdtype(a.dtype, np.floating):
+            return a.astype(np.float32)
+        return a.astype(np.int32) if np.issubdtype(a.dtype, np.integer) else a
+
+    return jax.tree_util.tree_map(cast, tree)
+
+
+def compiled(fn: Any, *args: Any, precision: str = "float64") -> tuple[Any, float]:
+    """AOT-compile ``fn`` for ``args`` once per structure/shape, return (executable, compile seconds).
+
+    A float32 program is traced with 64-bit types off, so every constant and intermediate is 32-bit.
+    """
+    key = (fn, precision, _signature(args))
     if key in _COMPILED:
         return _COMPILED[key], 0.0
     t0 = time.perf_counter()
-    exe = jax.jit(fn).lower(*args).compile()
+    with jax.enable_x64(precision == "float64"):
+        exe = jax.jit(fn).lower(*args).compile()
     _COMPILED[key] = exe
     return exe, time.perf_counter() - t0
 
 
-def _timed(fn: Any, *args: Any) -> RawRun:
-    exe, t_compile = compiled(fn, *args)
+def _timed(fn: Any, loop: ClosedLoop) -> RawRun:
+    precision = loop.sim.precision
+    args = (to_precision(loop, precision),)
+    exe, t_compile = compiled(fn, *args, precision=precision)
     t0 = time.perf_counter()
     out = jax.block_until_ready(exe(*args))
+    out = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float64) if np.issubdtype(np.asarray(a).dtype, np.floating)
+                                 else np.asarray(a), out)
     wall = time.perf_counter() - t0
     return RawRun(records={k: np.asarray(v) for k, v in out["records"].items()},
                   final=jax.tree_util.tree_map(np.asarray, out["final"]),
