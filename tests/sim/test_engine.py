@@ -107,3 +107,13 @@ def test_noise_and_jitter_perturb_sampled_runs_reproducibly():
     assert np.max(np.abs(other["x"] - noisy["x"])) > 1e-6
     with pytest.raises(Exception, match="sim.noise_std: needs sim.mode = 'sampled'"):
         load_scenario("wmr-mlp-computed-torque", ["sim.noise_std=0.1"])
+
+
+def test_float32_runs_agree_with_float64():
+    f64 = run_scenario("wmr-mlp-computed-torque", SHORT)
+    f32 = run_scenario("wmr-mlp-computed-torque", [*SHORT, "sim.precision=float32"])
+    for name in ("x", "y", "theta"):
+        np.testing.assert_allclose(f32[name], f64[name], atol=2e-4)
+        assert f32.metrics()["tracking"][name]["rms"] == pytest.approx(f64.metrics()["tracking"][name]["rms"],
+                                                                       rel=1e-3, abs=1e-5)
+    assert not np.array_equal(f32["x"], f64["x"])   # really computed in single precision

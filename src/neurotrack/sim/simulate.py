@@ -146,9 +146,9 @@ def compiled(fn: Any, *args: Any, precision: str = "float64") -> tuple[Any, floa
     return exe, time.perf_counter() - t0
 
 
-def _timed(fn: Any, loop: ClosedLoop) -> RawRun:
+def _timed(fn: Any, loop: ClosedLoop, s0: State) -> RawRun:
     precision = loop.sim.precision
-    args = (to_precision(loop, precision),)
+    args = (to_precision(loop, precision), to_precision(s0, precision))
     exe, t_compile = compiled(fn, *args, precision=precision)
     t0 = time.perf_counter()
     out = jax.block_until_ready(exe(*args))
@@ -161,13 +161,18 @@ def _timed(fn: Any, loop: ClosedLoop) -> RawRun:
                   compile_time_s=t_compile, wall_time_s=wall)
 
 
+def _initial(loop: ClosedLoop) -> State:
+    return loop.initial_state()
+
+
 def simulate(loop: ClosedLoop) -> RawRun:
-    """One run, compiled once per loop structure."""
-    return _timed(run_loop, loop)
+    """One run, compiled once per loop structure. The initial state (seeded random weights too) is
+    made in float64 whatever the run's precision, so a float32 run starts where the float64 one does."""
+    return _timed(run_loop, loop, jax.jit(_initial)(loop))
 
 
-def _batched_run(loops: ClosedLoop) -> dict[str, Any]:
-    return jax.vmap(run_loop)(loops)
+def _batched_run(loops: ClosedLoop, s0: State) -> dict[str, Any]:
+    return jax.vmap(run_loop)(loops, s0)
 
 
 def stack(loops: list[ClosedLoop]) -> ClosedLoop:
@@ -178,4 +183,4 @@ def stack(loops: list[ClosedLoop]) -> ClosedLoop:
 def simulate_batch(loops: list[ClosedLoop] | ClosedLoop) -> RawRun:
     """N runs in one vmapped program; ``loops`` is a list, or an already stacked description."""
     stacked = stack(loops) if isinstance(loops, list) else loops
-    return _timed(_batched_run, stacked)
+    return _timed(_batched_run, stacked, jax.jit(jax.vmap(_initial))(stacked))
