@@ -1,0 +1,221 @@
+"""Hoang 2013's torque-RBF controller: the laws' signs (exact V̇), adaptation, other paths, bad config."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from neurotrack.compare import Variant, compare
+from neurotrack.controllers.torque_rbf import TorqueRBF, unit_direction
+from neurotrack.description import build, param, system
+from neurotrack.errors import ConfigError
+from neurotrack.kinematic.lyapunov_sinc import wheel_speeds
+from neurotrack.plants.diffdrive_wheels import DiffDriveWheels
+from neurotrack.references.base import RefView
+from neurotrack.references.paths import Circle
+from neurotrack.sim import ClosedLoop, SimSettings, simulate_batch
+
+# The robot starts exactly on a 1 m circle (period 15 s) with the feed-forward wheel rates, so the
+# outer loop starts exact and e_c(0) = 0: only the inner laws move V.
+RADIUS, PERIOD = 1.0, 15.0
+V_REF = 2 * np.pi * RADIUS / PERIOD
+W_START = np.asarray(wheel_speeds(jnp.array([V_REF, V_REF / RADIUS]), 0.15, 0.75))
+POSE_START = np.array([RADIUS, 0.0, np.pi / 2])
+W_STAR = np.array([[2.0, -1.5], [-1.0, 2.5]])   # ideal RBF weights of the representable disturbance
+SIM = SimSettings(t_final=4.0, dt=1e-3, record_dt=1e-3, lyapunov_rate=True)
+
+
+@system
+class SignedLaws(TorqueRBF):
+    """The same controller with the signs of the p̂ and Ŵ laws as (traced) test knobs: ±1."""
+
+    p_sign: float = param(1.0)
+    w_sign: float = param(1.0)
+
+    def step(self, c, y, ref, plant):
+        u, cdot, signals = super().step(c, y, ref, plant)
+        return u, {"p_hat": self.p_sign * cdot["p_hat"], "W": self.w_sign * cdot["W"]}, signals
+
+
+@system
+class RBFDisturbedWheels(DiffDriveWheels):
+    """A robot whose unknown torque disturbance is exactly W*ᵀφ(e_c): what the RBF can represent."""
+
+    law: TorqueRBF = None        # the outer loop and RBF geometry that define e_c and φ
+    path: Circle = None
+    W_star: jnp.ndarray = param(tuple(map(tuple, W_STAR)))
+
+    def dynamics(self, x, u, t):
+        w_c = self.law.commanded(x[:3], x[3:5], RefView(self.path, jnp.zeros(0), t), self)[0]
+        d = jnp.asarray(self.W_star).T @ self.law.features(x[3:5] - w_c)
+        return super().dynamics(x, u + d, t)
+
+
+@pytest.fixture(scope="module")
+def lyapunov_runs():
+    """Six runs in ONE vmapped program (network.enabled is a traced switch), all starting on the circle.
+
+    d = 0 and the RBF off (W* = 0): correct p̂ law, no adaptation (Γ = 0), flipped p̂ law.
+    d = W*ᵀφ(e_c), ideal weights in V: correct laws (δ = 0), flipped Ŵ law (δ = 0), correct with δ = 10.
+    """
+    path = Circle(radius=RADIUS, period=PERIOD)
+
+    def robot(W_star):
+        return RBFDisturbedWheels(pose0=POSE_START, w0=W_START, disturbance_amp=np.zeros(2), law=TorqueRBF(),
+                                  path=path, W_star=W_star)
+
+    zero = np.zeros((2, 2))
+    cases = {  # name: (W*, enabled, Γ, δ, p_sign, w_sign)
+        "adapt": (zero, False, 5.0, 0.0, 1.0, 1.0),
+        "frozen": (zero, False, 0.0, 0.0, 1.0, 1.0),
+        "flip_p": (zero, False, 5.0, 0.0, -1.0, 1.0),
+        "rbf": (W_STAR, True, 5.0, 0.0, 1.0, 1.0),
+        "flip_w": (W_STAR, True, 5.0, 0.0, 1.0, -1.0),
+        "rbf_robust": (W_STAR, True, 5.0, 10.0, 1.0, 1.0),
+    }
+    loops = [ClosedLoop(plant=robot(Ws), controller=SignedLaws(enabled=on, Gamma=np.full(3, g), delta=dl,
+                                                                p_sign=ps, w_sign=ws, ideal_W=Ws,
+                                                                lyapunov_terms="velocity"),
+                        reference=path, sim=SIM)
+             for Ws, on, g, dl, ps, ws in cases.values()]
+    raw = simulate_batch(loops)
+    return {name: {k: v[i] for k, v in raw.records.items()} for i, name in enumerate(cases)}
+
+
+def _ec_sq(rec):
+    return rec["ec_right"] ** 2 + rec["ec_left"] ** 2
+
+
+def test_parameter_adaptation_alone_drives_ec_to_zero(lyapunov_runs):
+    adapt, frozen = lyapunov_runs["adapt"], lyapunov_runs["frozen"]
+    assert np.all(adapt["tau_nn_r"] == 0) and np.all(adapt["norm_W"] == 0)     # the RBF is off
+    # Without adaptation p̃ = −0.4p leaves the offset e_c = K_D⁻¹ Y_c p̃ on a circle; with it e_c → 0.
+    assert np.sqrt(_ec_sq(frozen)[-1]) > 5e-3
+    assert np.sqrt(_ec_sq(adapt)[-1]) < 0.05 * np.sqrt(_ec_sq(frozen)[-1])
+    assert np.all(np.isfinite(adapt["p_hat3"])) and abs(adapt["p_hat3"][-1] - adapt["p_hat3"][0]) > 1e-3
+
+
+def test_velocity_lyapunov_decreases_exactly_as_theory(lyapunov_runs):
+    rec = lyapunov_runs["adapt"]
+    V, Vdot = rec["lyapunov"], rec["lyapunov_dot"]
+    assert Vdot.max() <= 1e-12
+    np.testing.assert_allclose(Vdot, -5.0 * _ec_sq(rec), atol=1e-12)   # V̇ = −e_cᵀK_De_c, K_D = 5I
+    assert np.all(np.diff(V) <= 1e-12) and V[-1] < V[0]
+
+
+def test_flipped_parameter_law_breaks_lyapunov(lyapunov_runs):
+    rec = lyapunov_runs["flip_p"]
+    assert rec["lyapunov_dot"].max() > 1e-4
+    assert np.any(np.diff(rec["lyapunov"]) > 1e-8)
+
+
+def test_rbf_law_keeps_vdot_nonpositive_with_known_ideal_weights(lyapunov_runs):
+    plain, robust = lyapunov_runs["rbf"], lyapunov_runs["rbf_robust"]
+    for rec in (plain, robust):
+        assert rec["lyapunov_dot"].max() <= 1e-12
+        assert np.all(np.diff(rec["lyapunov"]) <= 1e-12)
+    np.testing.assert_allclose(plain["lyapunov_dot"], -5.0 * _ec_sq(plain), atol=1e-12)
+    # the robust term adds exactly −δ‖e_c‖²/(‖e_c‖ + ε)
+    n = np.sqrt(_ec_sq(robust))
+    np.testing.assert_allclose(robust["lyapunov_dot"], -5.0 * n**2 - 10.0 * n**2 / (n + 0.05), atol=1e-12)
+    # the network takes up the disturbance (with p̂ it cancels it: no PE, so the split is not unique)
+    # and the wheel error dies out
+    ec = np.sqrt(_ec_sq(plain))
+    assert plain["norm_W"][-1] > 0.5
+    assert ec[-1] < 0.05 * ec.max()
+
+
+def test_flipped_weight_law_breaks_lyapunov(lyapunov_runs):
+    rec = lyapunov_runs["flip_w"]
+    assert rec["lyapunov_dot"].max() > 1e-3
+    assert np.any(np.diff(rec["lyapunov"]) > 1e-6)
+
+
+def test_full_lyapunov_adds_the_pose_term():
+    plant = DiffDriveWheels()
+    path = Circle(radius=RADIUS, period=PERIOD)
+    y = {"q": jnp.array([0.3, -0.2, 0.4]), "w": jnp.array([1.0, 2.0])}
+    rv = RefView(path, jnp.zeros(0), jnp.asarray(0.7))
+    full, vel = TorqueRBF(), TorqueRBF(lyapunov_terms="velocity")
+
+    @jax.jit  # one compile instead of many eager dispatches
+    def parts():
+        c = full.initial_state(plant)
+        e_p = full.commanded(y["q"], y["w"], rv, plant)[2]
+        return full.lyapunov(c, y, rv, plant) - vel.lyapunov(c, y, rv, plant), 0.5 * jnp.sum(e_p**2)
+
+    dv, vp = parts()
+    assert vp > 1e-3
+    np.testing.assert_allclose(dv, vp, rtol=1e-12)
+
+
+def test_initial_estimate_is_a_fraction_of_the_true_parameters():
+    plant = DiffDriveWheels()
+    c = TorqueRBF(p0_fraction=0.6).initial_state(plant)
+    np.testing.assert_allclose(c["p_hat"], 0.6 * plant.parameters(), rtol=1e-14)
+    assert c["W"].shape == (2, 2) and not np.any(c["W"])
+
+
+CASES = {
+    "line": ["reference.kind=line", "reference.velocity=[0.5, 0.5]", "plant.pose0=[2.2, -1.2, 0.5]"],
+    "circle": ["reference.kind=circle", "reference.radius=2.0", "plant.pose0=[2.3, -0.3, 1.3]"],
+    "lemniscate": ["reference.kind=lemniscate", "reference.a=2.0", "reference.period=20.0",
+                   "plant.pose0=[0.2, -0.2, 0.4]"],
+}
+
+
+@pytest.fixture(scope="module")
+def other_paths():
+    """The paper's scenario on three other references, changed only by overrides (compare, one by one)."""
+    return compare("wmr-torque-rbf", [Variant(k, tuple(v)) for k, v in CASES.items()], ["sim.t_final=10"])
+
+
+@pytest.mark.parametrize("kind", sorted(CASES))
+def test_same_controller_tracks_other_references(other_paths, kind):
+    assert not other_paths.batched      # the reference kinds differ: one program each
+    res = other_paths.result(kind)
+    assert not res.diverged
+    pos = np.hypot(res["e_x"], res["e_y"])
+    assert pos[-1] < 0.1 * pos[0]
+    assert abs(res["e_theta"][-1]) < 0.02
+    assert res["norm_ec"][-1] < 0.02
+    assert res["norm_p_hat"].max() < 10 and res["norm_W"].max() < 10
+
+
+@pytest.mark.parametrize("table, key", [
+    ({"network": {"n_nodes": 3, "centres": [[0.0, 0.0], [1.0, 1.0]]}}, "network.centres"),
+    ({"network": {"widths": [1.0, -1.0]}}, "network.widths"),
+    ({"lyapunov": {"ideal_W": [1.0, 2.0, 3.0]}}, "lyapunov.ideal_W"),
+    ({"gains": {"KD": [5.0]}}, "gains.KD"),
+    ({"robust": {"mode": "tanh"}}, "robust.mode"),
+])
+def test_bad_settings_are_config_errors(table, key):
+    with pytest.raises(ConfigError, match=key.replace(".", r"\.")):
+        build(TorqueRBF, table, "controller")
+
+
+def test_more_nodes_default_to_a_ring():
+    ctrl = build(TorqueRBF, {"network": {"n_nodes": 5}}, "controller")
+    c = np.asarray(ctrl.rbf_centres())
+    assert c.shape == (5, 2)
+    np.testing.assert_allclose(np.hypot(c[:, 0], c[:, 1]), np.sqrt(0.5))
+    np.testing.assert_allclose(np.asarray(TorqueRBF().rbf_centres()), [[0.5, 0.5], [-0.5, -0.5]], atol=1e-15)
+
+
+def test_robust_direction_boundary_layer_and_exact_sign():
+    e = jnp.array([0.3, -0.4])
+
+    @jax.jit
+    def parts():
+        zero = jnp.zeros(2)
+        jac0 = jax.jacfwd(lambda x: unit_direction(x, 0.05))(zero)
+        return unit_direction(e, 0.05), unit_direction(e, 0.0), unit_direction(zero, 0.0), jac0
+
+    bl, sign, at0, jac0 = parts()
+    np.testing.assert_allclose(bl, e / 0.55, rtol=1e-14)
+    np.testing.assert_allclose(sign, e / 0.5, rtol=1e-14)
+    assert not np.any(np.asarray(at0)) and np.all(np.isfinite(np.asarray(jac0)))
+    np.testing.assert_allclose(jac0, np.eye(2) / 0.05, rtol=1e-14)     # slope δ/ε through 0
+    assert TorqueRBF(robust_mode="sign", delta=10.0).robust(e)[0] == pytest.approx(10 * 0.6)
