@@ -47,7 +47,7 @@ class FlippedWLaw(MLPComputedTorque):
 def _known_network_loop(controller_cls: type) -> ClosedLoop:
     plant = NetworkFrictionRobot(pose0=np.zeros(3), nu0=np.array([0.3, -0.4]), disturbance_amp=np.zeros(2))
     # v_r = 0, ω_r constant: v_c = (0, ω_r) whatever the pose, so v̇_c = 0 and f = F̄(ν) exactly.
-    ref = VelocityProfile(segments=np.array([[100.0, 0.0, 0.0, OMEGA_R, OMEGA_R, 0.0]]), pose0=np.zeros(3))
+    ref = VelocityProfile(segments=np.array([[100.0, 0.0, 0.0, OMEGA_R, OMEGA_R, 0.0, 0.0, 0.0]]), pose0=np.zeros(3))
     ctrl = controller_cls(K1=0.0, K4=2.0, F=2.0, G=0.0, kappa=0.0, augmented=False, V0=V_STAR,
                           ideal_W=W_STAR, ideal_V=V_STAR, lyapunov_terms="velocity")
     sim = SimSettings(t_final=4.0, dt=1e-3, record_dt=1e-3, lyapunov_rate=True)

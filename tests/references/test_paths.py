@@ -59,7 +59,9 @@ def test_velocity_profile_segments_and_u_turn():
         return z, z
 
     z, path = jax.lax.scan(step, ref.initial_state(), jnp.arange(50_000))
-    # ω_r steps at the arc's ends, so RK4 is first order there: 1e-4 rad at dt = 1 ms
-    np.testing.assert_allclose(float(z[2]), np.pi, atol=1e-4)          # turned exactly π
-    np.testing.assert_allclose(float(path[:, 1].max()), 3.0, atol=1e-3)     # U-turn of radius 1.5 m
-    np.testing.assert_allclose(float(path[:, 0].max()), 12.75, atol=1e-3)   # the paper's x ∈ [0, 12.75]
+    np.testing.assert_allclose(float(z[2]), np.pi, atol=1e-9)          # turned exactly π
+    # a radius-1.5 m U-turn (entered through 1 s curvature blends): the paper's plot, x ∈ [0, 12.75], y ∈ [0, 3]
+    np.testing.assert_allclose(float(path[:, 1].max()), 3.0, atol=0.02)
+    np.testing.assert_allclose(float(path[:, 0].max()), 12.75, atol=0.02)
+    w = jax.vmap(ref.velocity)(jnp.arange(0.0, 50.0, 1e-3))[:, 1]
+    assert float(jnp.max(jnp.abs(jnp.diff(w)))) < 1e-3             # ω_r is continuous

@@ -75,9 +75,9 @@ def test_files_written(paper):
         assert (out / label / "metrics.json").exists() and (out / label / "timeseries.csv").exists()
 
 
-def test_default_profile_is_the_notes_reconstruction():
+def test_default_profile_is_the_papers_u_turn():
     ref = VelocityProfile()
     for t, v, w in ((2.0, 0.25 * (1 - np.cos(np.pi * 2 / 5)), 0.0), (10.0, 0.5, 0.0),
-                    (28.0, 0.5, np.pi / 10 * (1 - np.cos(2 * np.pi * 3 / 10))), (40.0, 0.5, 0.0),
+                    (28.0, 0.5, 0.5 / 1.5), (40.0, 0.5, 0.0),          # on the arc: ω_r = v_r/1.5
                     (47.0, 0.25 * (1 + np.cos(np.pi * 2 / 5)), 0.0)):
         np.testing.assert_allclose(ref.velocity(t), [v, w], atol=1e-12)

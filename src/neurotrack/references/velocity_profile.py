@@ -1,13 +1,14 @@
 """``velocity_profile``: a unicycle driven by piecewise v_r(t), ω_r(t), its pose integrated with the run.
 
-Each row of ``segments`` is ``[duration, v0, v1, w0, w1, turn, curvature]``: over the segment v and ω
-blend from their start to end values by a half cosine, a raised-cosine bump adds ``turn`` radians to
-the heading, and ``curvature`` adds κ·v to ω (an arc of radius 1/κ whatever the speed). After the
-last segment the final values hold.
+Each row of ``segments`` is ``[duration, v0, v1, w0, w1, turn, k0, k1]``: over the segment v, ω and
+the curvature κ blend from their start to end values by a half cosine, a raised-cosine bump adds
+``turn`` radians to the heading, and ω gains κ·v (an arc of radius 1/κ whatever the speed). After the
+last segment the final values hold. Blends keep v_r and ω_r continuous, so the exact derivatives a
+computed-torque law takes of them carry no hidden impulses.
 
 Hoang 2013 (001) by default: a cosine start to 0.5 m/s, a straight run, a U-turn on an arc of radius
-1.5 m (the paper's ω_r = v_r/1.5; at 0.5 m/s it takes 3π s), the return run, a cosine stop at 50 s.
-This spans x ∈ [0, 12.75], y ∈ [0, 3] as the paper's figure does.
+1.5 m (the paper's ω_r = v_r/1.5) entered and left through 1 s curvature blends, the return run, a
+cosine stop at 50 s. It turns exactly π and spans x ∈ [0, ≈12.75], y ∈ [0, ≈3] as the paper's plot.
 """
 
 from __future__ import annotations
@@ -24,13 +25,16 @@ from neurotrack.registry import register
 
 Array = jax.Array
 
-_U_TURN = 3.0 * math.pi   # half a circle of radius 1.5 m at 0.5 m/s
+_K = 1.0 / 1.5             # curvature of the U-turn
+_ARC = 3.0 * math.pi - 1.0  # with the two 1 s blends (each half a second of full curvature): turns π
 _HOANG = (
-    (5.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0),
-    (20.0, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0),
-    (_U_TURN, 0.5, 0.5, 0.0, 0.0, 0.0, 1.0 / 1.5),
-    (20.0 - _U_TURN, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0),
-    (5.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0),
+    (5.0, 0.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0),
+    (19.5, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0),   # the turn's blend starts half a second early
+    (1.0, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0, _K),
+    (_ARC, 0.5, 0.5, 0.0, 0.0, 0.0, _K, _K),
+    (1.0, 0.5, 0.5, 0.0, 0.0, 0.0, _K, 0.0),
+    (18.5 - _ARC, 0.5, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0),
+    (5.0, 0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0),
 )
 
 
@@ -39,7 +43,7 @@ _HOANG = (
 class VelocityProfile(Reference):
     """Unicycle reference q̇_r = S(θ_r)(v_r(t), ω_r(t)) from ``pose0``."""
 
-    segments: Array = param(_HOANG, shape=(-1, 7), doc="rows [duration, v0, v1, w0, w1, turn, curvature]")
+    segments: Array = param(_HOANG, shape=(-1, 8), doc="rows [duration, v0, v1, w0, w1, turn, k0, k1]")
     pose0: Array = param((0.0, 0.0, 0.0), shape=(3,), doc="initial reference pose (x, y, θ)")
 
     def validate(self, where: str) -> None:
@@ -52,12 +56,12 @@ class VelocityProfile(Reference):
         dur = seg[:, 0]
         starts = jnp.concatenate([jnp.zeros(1), jnp.cumsum(dur)[:-1]])
         i = jnp.clip(jnp.searchsorted(starts, t, side="right") - 1, 0, seg.shape[0] - 1)
-        d, v0, v1, w0, w1, turn, kappa = (seg[i, k] for k in range(7))
+        d, v0, v1, w0, w1, turn, k0, k1 = (seg[i, k] for k in range(8))
         tau = jnp.clip(t - starts[i], 0.0, d)
         blend = 0.5 * (1.0 - jnp.cos(jnp.pi * tau / d))
         bump = (turn / d) * (1.0 - jnp.cos(2.0 * jnp.pi * tau / d))
         v = v0 + (v1 - v0) * blend
-        return jnp.stack([v, w0 + (w1 - w0) * blend + bump + kappa * v])
+        return jnp.stack([v, w0 + (w1 - w0) * blend + bump + (k0 + (k1 - k0) * blend) * v])
 
     def initial_state(self) -> Array:
         return jnp.asarray(self.pose0, dtype=float)
