@@ -1,6 +1,7 @@
 """Closed-form planar paths: ``line``, ``circle``, ``lemniscate``, each with exact derivatives.
 
-The sample is the pose q_r = (x_r, y_r, θ_r) and the body velocities ν_r = (v_r, ω_r). Position
+The sample is the pose q_r = (x_r, y_r, θ_r), the body velocities ν_r = (v_r, ω_r) and the world-frame
+pose rate ξ̇_r = (ẋ_r, ẏ_r, θ̇_r) (``pose_rate``). Position
 derivatives come from forward-mode differentiation of p(t), so every kind is exact by construction.
 Heading: ``tangent`` (unicycle-feasible, wrapped), ``fixed`` (heading0) or ``spin``
 (heading0 + heading_rate·t, continuous: what an omnidirectional robot tracks).
@@ -44,7 +45,8 @@ class PlanarPath(Reference):
             theta = self.heading0 + rate * t
             omega = jnp.asarray(rate, dtype=float) + 0.0 * t
         pose = jnp.stack([p[0], p[1], theta])
-        return {"pose": pose, "vel": jnp.stack([speed, omega])}
+        # pose_rate: world-frame ξ̇_r = (ẋ_r, ẏ_r, θ̇_r), what omnidirectional plants need for wheel speeds
+        return {"pose": pose, "vel": jnp.stack([speed, omega]), "pose_rate": jnp.stack([pd[0], pd[1], omega])}
 
     def record(self, sample: dict[str, Array]) -> dict[str, Array]:
         pose, vel = sample["pose"], sample["vel"]

@@ -1,0 +1,192 @@
+"""Two-layer neuro-adaptive compensation control in task space (002, López & Llama, eq. 4, 7a–8, 12).
+
+    ξ̃ = ξ_d − ξ,   r = ξ̃' + Λ ξ̃,   Λ = K_v⁻¹ K_p                                      # eq. (4)
+    τ  = Ŵᵀ Φ(V̂ᵀ x) + K_v r + v                                                       # eq. (7a)
+    Ŵ' = Γ_W (Φ̂ − Φ̂' V̂ᵀ x) rᵀ                                                         # eq. (7b)
+    V̂' = Γ_V x rᵀ Ŵᵀ Φ̂'                                                                # eq. (7c)
+    v  = K_x α(r) + (‖Ẑ‖_F + Z_B)(K_y α(r) + K_z r),   α(r) = r/‖r‖, α(0) = 0            # eq. (8)
+    u  = (R_a/(K_a r_e)) (Eᵀ)⁺ R(θ)ᵀ τ          (the inverse of eq. (3)'s voltage map)
+
+Φ = tanh, Φ̂' = diag(1 − Φ̂²), Ẑ = blockdiag(Ŵ, V̂). ξ̇_d and ξ̈_d are exact (forward mode through the
+reference). The NN input is "selected heuristically" in the paper; the choice here (``network.inputs``):
+
+    rate        x = [ξ̃, ξ̃', ξ̇_d, 1]      (default: the target f of eq. (6) is dominated by D ξ̇)
+    accel       x = [ξ̃, ξ̃', ξ̈_d, 1]
+    rate-accel  x = [ξ̃, ξ̃', ξ̇_d, ξ̈_d, 1]
+
+The controller knows the geometry (r, l1, l2) and the motor constants in the voltage map, nothing of
+masses, inertias, friction or δ. ``network.enabled = false`` keeps τ = K_v r + v (PD + robust term).
+
+Lyapunov candidate (eq. 12): U = ½ rᵀ M r + ξ̃ᵀ K_p ξ̃ + ½ tr(W̃ᵀW̃)/Γ_W + ½ tr(ṼᵀṼ)/Γ_V, with the true M
+(a diagnostic) and the weight terms only where ideal weights are given (``lyapunov.ideal_W/V``, tests);
+the Ṽ term is kept only while V̂ learns.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from neurotrack.controllers.base import Controller
+from neurotrack.description import option, param, system
+from neurotrack.errors import ConfigError
+from neurotrack.kinematic.mecanum_ik import rotation, transpose_pinv
+from neurotrack.plants.mecanum import Mecanum
+from neurotrack.references.base import RefView
+from neurotrack.registry import register
+
+Array = jax.Array
+
+NN_INPUTS = ("rate", "accel", "rate-accel")
+
+
+def alpha(r: Array) -> Array:
+    """α(r) = r/‖r‖, 0 at r = 0 (eq. 8); its jvp and grad are finite everywhere (no NaN at 0)."""
+    n2 = jnp.sum(r**2)
+    nonzero = n2 > 0.0
+    safe = jnp.where(nonzero, n2, 1.0)  # keeps the unused branch's derivative finite
+    return jnp.where(nonzero, r / jnp.sqrt(safe), jnp.zeros_like(r))
+
+
+def desired_pose(ref: RefView) -> tuple[Array, Array, Array]:
+    """(ξ_d, ξ̇_d, ξ̈_d), exact: RefView.rate for ξ̇_d, and its own rate along the reference for ξ̈_d."""
+
+    def pose_and_rate(z: Array, t: Array) -> tuple[Array, Array]:
+        return RefView(ref.reference, z, t).rate(lambda s: s["pose"])
+
+    t = jnp.asarray(ref.t, dtype=float)
+    (p, pd), (_, pdd) = jax.jvp(pose_and_rate, (ref.z, t), (ref.zdot, jnp.ones_like(t)))
+    return p, pd, pdd
+
+
+def nn_input(e: Array, e_dot: Array, xi_d_dot: Array, xi_d_ddot: Array, choice: str) -> Array:
+    """The network input x for ``network.inputs`` = choice (bias 1 last)."""
+    one = jnp.ones(1)
+    extra = {"rate": (xi_d_dot,), "accel": (xi_d_ddot,), "rate-accel": (xi_d_dot, xi_d_ddot)}[choice]
+    return jnp.concatenate([e, e_dot, *extra, one])
+
+
+def nn_size(choice: str) -> int:
+    return {"rate": 10, "accel": 10, "rate-accel": 13}[choice]
+
+
+def tanh_forward(W: Array, V: Array, x: Array) -> tuple[Array, Array, Array]:
+    """f̂ = Ŵᵀ tanh(V̂ᵀx); returns (f̂, Φ̂, z = V̂ᵀx)."""
+    z = V.T @ x
+    phi = jnp.tanh(z)
+    return W.T @ phi, phi, z
+
+
+def tlnac_rates(W: Array, V: Array, x: Array, r: Array, gamma_W: Array, gamma_V: Array,
+                learn_V: bool = True) -> tuple[Array, Array]:
+    """(Ŵ', V̂') of eq. (7b)–(7c) with Φ = tanh; V̂' = 0 when V̂ is held fixed."""
+    _, phi, z = tanh_forward(W, V, x)
+    dphi = 1.0 - phi**2
+    Wdot = gamma_W * jnp.outer(phi - dphi * z, r)                 # eq. (7b)
+    Vdot = gamma_V * jnp.outer(x, dphi * (W @ r)) if learn_V else jnp.zeros_like(V)  # eq. (7c)
+    return Wdot, Vdot
+
+
+def robust_term(r: Array, z_norm: Array, Kx: Array, Ky: Array, Kz: Array, ZB: Array) -> Array:
+    """v = K_x α(r) + (‖Ẑ‖_F + Z_B)(K_y α(r) + K_z r)   # eq. (8)"""
+    a = alpha(r)
+    return Kx * a + (z_norm + ZB) * (Ky * a + Kz * r)
+
+
+def voltages(plant: Mecanum, theta: Array, tau: Array) -> Array:
+    """u = (R_a/(K_a r_e)) (Eᵀ)⁺ R(θ)ᵀ τ: the least-norm voltages producing τ through eq. (3)."""
+    return transpose_pinv(plant.jacobian()) @ (rotation(theta).T @ tau) / plant.voltage_gain()
+
+
+@register("controller", "tlnac")
+@system
+class TLNAC(Controller):
+    """Task-space TLNAC (002 eq. 7a–8): PD on the filtered error + two-layer tanh net + robust term."""
+
+    Kv: float = param(25.0, key="gains.Kv", check="positive", doc="K_v (×I), N s/m and N m s/rad")
+    Kp: float = param(150.0, key="gains.Kp", check="positive", doc="K_p (×I); Λ = K_p/K_v = 6 1/s")
+    Gamma_W: float = param(1500.0, key="gains.Gamma_W", check="nonneg", doc="Γ_W (×I)")
+    Gamma_V: float = param(1500.0, key="gains.Gamma_V", check="nonneg", doc="Γ_V (×I)")
+    Kx: float = param(0.001, key="robust.Kx", check="nonneg", doc="K_x of eq. (8) (paper gives none)")
+    Ky: float = param(0.001, key="robust.Ky", check="nonneg", doc="K_y of eq. (8) (paper gives none)")
+    Kz: float = param(0.001, key="robust.Kz", check="nonneg", doc="K_z of eq. (8) (paper gives none)")
+    ZB: float = param(1.0, key="robust.ZB", check="nonneg", doc="Z_B ≥ ‖Z‖_F (paper gives none)")
+    enabled: bool = option(True, key="network.enabled", doc="false: no network, τ = K_v r + v")
+    learn_V: bool = option(True, key="network.learn_V", doc="false: V̂ held at V̂(0)")
+    n_hidden: int = option(10, key="network.n_hidden", check="positive", doc="tanh hidden units")
+    inputs: str = option("rate", key="network.inputs", choices=NN_INPUTS, doc="NN input x (see module doc)")
+    init_scale: float = param(0.1, key="network.init_scale", check="nonneg", doc="V̂(0) ~ U(−s, s); Ŵ(0) = 0")
+    seed: int = param(0, key="network.seed", doc="seed of V̂(0)")
+    V0: Array = param((), key="network.V0", doc="explicit V̂(0) (inputs × hidden), overrides the random one")
+    ideal_W: Array = param((), key="lyapunov.ideal_W", doc="ideal W (hidden × 3), if known (tests)")
+    ideal_V: Array = param((), key="lyapunov.ideal_V", doc="ideal V (inputs × hidden), if known (tests)")
+
+    plant_kinds = ("mecanum",)
+
+    def validate(self, where: str) -> None:
+        if self.n_hidden < 1:
+            raise ConfigError(f"{where}.network.n_hidden: must be >= 1, got {self.n_hidden}")
+        shape = (nn_size(self.inputs), self.n_hidden)
+        for key, value in (("network.V0", self.V0), ("lyapunov.ideal_V", self.ideal_V),
+                           ("lyapunov.ideal_W", self.ideal_W)):
+            want = (self.n_hidden, 3) if key.endswith("W") else shape
+            if jnp.size(value) and tuple(jnp.shape(value)) != want:
+                raise ConfigError(f"{where}.{key}: expected shape {want[0]}x{want[1]}, "
+                                  f"got {'x'.join(map(str, jnp.shape(value)))}")
+
+    @property
+    def Lam(self) -> Array:
+        return self.Kp / self.Kv
+
+    def initial_state(self, plant: Mecanum) -> dict[str, Array]:
+        shape = (nn_size(self.inputs), self.n_hidden)
+        if jnp.size(self.V0):
+            V0 = jnp.reshape(jnp.asarray(self.V0, float), shape)
+        else:
+            key = jax.random.PRNGKey(self.seed)
+            V0 = self.init_scale * jax.random.uniform(key, shape, minval=-1.0, maxval=1.0)
+        return {"W": jnp.zeros((self.n_hidden, 3)), "V": V0}
+
+    def errors(self, y: dict[str, Array], ref: RefView) -> tuple[Array, Array, Array, Array]:
+        """(ξ̃, ξ̃', r, x): tracking errors, filtered error (eq. 4) and NN input."""
+        xi_d, xi_d_dot, xi_d_ddot = desired_pose(ref)
+        e = xi_d - y["xi"]              # θ unwrapped, as in the plant
+        ed = xi_d_dot - y["xi_dot"]
+        r = ed + self.Lam * e                                                                   # eq. (4)
+        return e, ed, r, nn_input(e, ed, xi_d_dot, xi_d_ddot, self.inputs)
+
+    def weight_rates(self, W: Array, V: Array, x: Array, r: Array) -> tuple[Array, Array]:
+        """(Ŵ', V̂'): eq. (7b)–(7c); zero when the network is off."""
+        if not self.enabled:
+            return jnp.zeros_like(W), jnp.zeros_like(V)
+        return tlnac_rates(W, V, x, r, self.Gamma_W, self.Gamma_V, self.learn_V)
+
+    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Mecanum
+             ) -> tuple[Array, dict[str, Array], dict[str, Array]]:
+        e, ed, r, x = self.errors(y, ref)
+        W, V = c["W"], c["V"]
+        f_hat = tanh_forward(W, V, x)[0] if self.enabled else jnp.zeros(3)
+        Wdot, Vdot = self.weight_rates(W, V, x, r)
+        z_norm = jnp.sqrt(jnp.sum(W**2) + jnp.sum(V**2))
+        v = robust_term(r, z_norm, self.Kx, self.Ky, self.Kz, self.ZB)
+        tau = f_hat + self.Kv * r + v                                                          # eq. (7a)
+        u = voltages(plant, y["xi"][2], tau)
+        signals = {
+            "r_x": r[0], "r_y": r[1], "r_theta": r[2],
+            "tau_x": tau[0], "tau_y": tau[1], "tau_theta": tau[2],
+            "f_hat_x": f_hat[0], "f_hat_y": f_hat[1], "f_hat_theta": f_hat[2],
+            "v_norm": jnp.sqrt(jnp.sum(v**2)),
+            "norm_W": jnp.sqrt(jnp.sum(W**2)), "norm_V": jnp.sqrt(jnp.sum(V**2)),
+        }
+        return u, {"W": Wdot, "V": Vdot}, signals
+
+    def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Mecanum) -> Array:
+        e, _, r, _ = self.errors(y, ref)
+        U = 0.5 * r @ (plant.mass_matrix() @ r) + self.Kp * (e @ e)                            # eq. (12)
+        if jnp.size(self.ideal_W):
+            Wt = jnp.reshape(jnp.asarray(self.ideal_W, float), c["W"].shape) - c["W"]
+            U = U + 0.5 * jnp.sum(Wt**2) / jnp.where(self.Gamma_W > 0, self.Gamma_W, 1.0)
+        if jnp.size(self.ideal_V) and self.learn_V:
+            Vt = jnp.reshape(jnp.asarray(self.ideal_V, float), c["V"].shape) - c["V"]
+            U = U + 0.5 * jnp.sum(Vt**2) / jnp.where(self.Gamma_V > 0, self.Gamma_V, 1.0)
+        return U

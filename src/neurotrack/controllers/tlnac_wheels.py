@@ -1,0 +1,128 @@
+"""Per-wheel TLNAC as run on the Nexus robot (002 sec. IV; the authors' firmware control_TLNAC_2.ino).
+
+For each wheel i, with desired speeds from the inverse kinematics of the reference, φ̇_d = E R(θ_d)ᵀ ξ̇_d:
+
+    φ̃_i = φ_di − φ_i            (controller state: the integral of the speed error)
+    r_i  = φ̃'_i + Λ φ̃_i,        Λ = K_p/K_v  (firmware: r = e + ki·∫e/kp)
+    x_i  = [φ̃_i, φ̃'_i, 1]
+    u_i  = Ŵ_iᵀ tanh(V̂_iᵀ x_i) + K_v r_i + E·sign(r_i)            in PWM counts, clipped to 0…254
+    Ŵ_i' = Γ_W (Φ̂_i − Φ̂_i' V̂_iᵀ x_i) r_i                           (sec. IV, = eq. 7b per wheel)
+    V̂_i' = Γ_V r_i x_i Ŵ_iᵀ Φ̂_i'                                    (eq. 7c; commented out in the firmware)
+
+PWM counts become volts as counts·12/254 (254 ≈ the 12 V supply). The firmware's V̂ is fixed at
+[[0.0975, 0.5469, 0.9649], [0.2785, 0.9575, 0.1576]] (rows = the 2 hidden units), the same for all
+wheels; ``network.learn_V = true`` is the paper's version with eq. (7c) learning from that V̂(0).
+
+Discrete update, as in the firmware (``firmware.order = "update-first"``): every 0.1 s it first
+integrates ∫e += 0.1·e and Ŵ += 0.1·Ŵ' (V̂ += 0.1·V̂' before Ŵ when learning), then computes the output
+with the new values, truncates it to an integer (int16) and clips it. ``output-first`` computes the
+output from the state before the update (the continuous-time reading). The firmware's period 0.1 is
+hard-coded in its updates (``firmware.dt``), independent of the actual sample time.
+
+Reads only the encoder speeds φ̇ and the reference; knows r, l1, l2 (the inverse kinematics).
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from neurotrack.controllers.base import Controller
+from neurotrack.description import option, param, system
+from neurotrack.errors import ConfigError
+from neurotrack.kinematic.mecanum_ik import inverse_kinematics
+from neurotrack.plants.mecanum import Mecanum
+from neurotrack.references.base import RefView
+from neurotrack.registry import register
+
+Array = jax.Array
+
+FIRMWARE_V = ((0.0975, 0.2785), (0.5469, 0.9575), (0.9649, 0.1576))  # inputs × hidden (transposed .ino v)
+
+
+def desired_wheel_rates(ref: RefView, plant: Mecanum) -> Array:
+    """φ̇_d = E R(θ_d)ᵀ ξ̇_d, with ξ̇_d exact by forward mode through the reference."""
+    pose, pose_rate = ref.rate(lambda s: s["pose"])
+    return inverse_kinematics(pose[2], pose_rate, plant.wheel_radius, plant.l1, plant.l2)
+
+
+@register("controller", "tlnac-wheels")
+@system
+class TLNACWheels(Controller):
+    """Four independent wheel-speed TLNAC loops in PWM counts (002 sec. IV, firmware)."""
+
+    Kv: float = param(25.0, key="gains.Kv", check="nonneg", doc="K_v: firmware kp, counts per rad/s")
+    Kp: float = param(150.0, key="gains.Kp", check="nonneg", doc="K_p: firmware ki, counts per rad; Λ = K_p/K_v")
+    Gamma_W: float = param(1500.0, key="gains.Gamma_W", check="nonneg", doc="Γ_W (firmware G)")
+    Gamma_V: float = param(1500.0, key="gains.Gamma_V", check="nonneg", doc="Γ_V (used with learn_V)")
+    E: float = param(0.001, key="gains.E", check="nonneg", doc="E·sign(r_i), counts (firmware)")
+    enabled: bool = option(True, key="network.enabled", doc="false: no network (PI + E·sign)")
+    learn_V: bool = option(False, key="network.learn_V", doc="true: eq. (7c) learns V̂ (commented out on the robot)")
+    n_hidden: int = option(2, key="network.n_hidden", check="positive", doc="tanh hidden units per wheel")
+    V0: Array = param(FIRMWARE_V, key="network.V0", shape=(3, -1), doc="V̂(0) (3 × hidden), same for every wheel")
+    pwm_min: float = param(0.0, key="firmware.pwm_min", doc="lower PWM clip (firmware: 0, no reverse)")
+    pwm_max: float = param(254.0, key="firmware.pwm_max", check="positive", doc="upper PWM clip, counts")
+    volts_at_max: float = param(12.0, key="firmware.volts_at_max", check="positive", doc="volts at pwm_max")
+    quantize: bool = option(True, key="firmware.quantize", doc="truncate the output to an integer (int16 tao)")
+    order: str = option("update-first", key="firmware.order", choices=("update-first", "output-first"),
+                        doc="integrate ∫e and Ŵ before the output (firmware) or after")
+    dt: float = param(0.1, key="firmware.dt", check="positive", doc="period hard-coded in the firmware's updates, s")
+
+    plant_kinds = ("mecanum",)
+
+    def validate(self, where: str) -> None:
+        if self.V0.shape[1] != self.n_hidden:
+            raise ConfigError(f"{where}.network.V0: has {self.V0.shape[1]} hidden columns, "
+                              f"network.n_hidden is {self.n_hidden}")
+        if not float(self.pwm_min) < float(self.pwm_max):
+            raise ConfigError(f"{where}.firmware.pwm_min: must be below pwm_max ({float(self.pwm_max)})")
+
+    @property
+    def Lam(self) -> Array:
+        return self.Kp / jnp.where(self.Kv > 0, self.Kv, 1.0)
+
+    def initial_state(self, plant: Mecanum) -> dict[str, Array]:
+        V0 = jnp.asarray(self.V0, float)
+        return {"phi_err": jnp.zeros(4), "W": jnp.zeros((4, self.n_hidden)),
+                "V": jnp.broadcast_to(V0, (4, *V0.shape))}
+
+    def rates(self, W: Array, V: Array, X: Array, r: Array) -> tuple[Array, Array, Array]:
+        """(Φ̂, Ŵ', V̂') for all wheels at once; X is 4 × 3 (one x_i per row)."""
+        z = jnp.einsum("kjl,kj->kl", V, X)
+        phi = jnp.tanh(z)
+        dphi = 1.0 - phi**2
+        Wdot = self.Gamma_W * (phi - dphi * z) * r[:, None]
+        Vdot = (self.Gamma_V * jnp.einsum("kj,kl->kjl", X, dphi * W * r[:, None]) if self.learn_V
+                else jnp.zeros_like(V))
+        if not self.enabled:
+            Wdot, Vdot = jnp.zeros_like(W), jnp.zeros_like(V)
+        return phi, Wdot, Vdot
+
+    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Mecanum
+             ) -> tuple[Array, dict[str, Array], dict[str, Array]]:
+        wd = desired_wheel_rates(ref, plant)
+        e = wd - y["wheel_rates"]                                  # φ̃'_i, speed error
+        first = self.order == "update-first"
+        phi_err = c["phi_err"] + self.dt * e if first else c["phi_err"]
+        r = e + self.Lam * phi_err
+        X = jnp.stack([phi_err, e, jnp.ones(4)], axis=1)            # x_i = [φ̃_i, φ̃'_i, 1]
+        phi, Wdot, Vdot = self.rates(c["W"], c["V"], X, r)
+        W = c["W"] + self.dt * Wdot if first else c["W"]
+        f = jnp.sum(phi * W, axis=1) if self.enabled else jnp.zeros(4)
+        counts = f + self.Kv * r + self.E * jnp.sign(r)
+        if self.quantize:
+            counts = jnp.trunc(jnp.clip(counts, -32768.0, 32767.0))   # int16 tao = float (C truncation)
+        pwm = jnp.clip(counts, self.pwm_min, self.pwm_max)
+        u = pwm * self.volts_at_max / self.pwm_max
+        signals = {f"pwm{i + 1}": pwm[i] for i in range(4)}
+        signals.update({f"wd{i + 1}": wd[i] for i in range(4)})
+        signals.update({f"r{i + 1}": r[i] for i in range(4)})
+        signals.update({f"f{i + 1}": f[i] for i in range(4)})
+        signals["norm_W"] = jnp.sqrt(jnp.sum(c["W"] ** 2))
+        signals["norm_V"] = jnp.sqrt(jnp.sum(c["V"] ** 2))
+        return u, {"phi_err": e, "W": Wdot, "V": Vdot}, signals
+
+    def update(self, c: dict[str, Array], cdot: dict[str, Array], sample_time: float) -> dict[str, Array]:
+        """Forward Euler with the firmware's hard-coded period (``firmware.dt``), as ``inte += 0.1*error``."""
+        h = self.dt if self.order == "update-first" else sample_time
+        return jax.tree_util.tree_map(lambda a, b: a + h * b, c, cdot)

@@ -1,0 +1,231 @@
+"""Four-Mecanum-wheel robot driven by DC motors in voltage mode (002, López & Llama, eq. 1–3; Nexus 4-WOMR).
+
+    M ξ̈ + C(θ̇) ξ̇ + D ξ̇ + δ = τ,      τ = (K_a r_e / R_a) R(θ) Eᵀ u                    # eq. (3)
+    M = M_R + (J2 + J_m r_e²) EᵀE,     M_R = diag(m1 + 4m2, m1 + 4m2, 4m2(l1² + l2²) + J1 + 4J3)
+    C(θ̇) = (4/r²)(J2 + J_m r_e²) θ̇ B,  B = [[0, 1, 0], [−1, 0, 0], [0, 0, 0]]   (skew: does no work)
+    D = r_e² (K_a K_b / R_a + k_v) EᵀE                 (back-EMF and motor viscous friction)
+
+State ξ = (x, y, θ) and ξ̇ in the world frame; inputs u1..u4 are armature voltages, limited at the supply
+(±12 V). θ is **not wrapped**: the experiment's reference spins continuously (θ_d = −ωt), and the error
+θ_d − θ must stay continuous through many turns.
+
+δ (unknown to every controller) collects what eq. (3) leaves out:
+    δ = R(θ) Eᵀ F_w(φ̇) + R(θ) B_b Rᵀ(θ) ξ̇ + δ_ext(t)
+F_w is per-wheel viscous + Coulomb friction at the wheel shaft, different on each wheel (the paper's
+"different friction coefficients of each wheel"), B_b an optional floor/roller scrub on the body-frame
+velocities (0 by default) and δ_ext a bounded sinusoid (0 by default).
+
+``drive`` says how a voltage command reaches the armature. ``linear`` (default) is the paper's eq. (2):
+the armature sees u, so i = (u − K_b r_e φ̇)/R_a and eq. (3) holds as written. ``fast-decay`` is a
+hypothesis for the robot's log: a PWM H-bridge whose off-time leaves the motor to freewheel through
+the diodes into the supply (duty |u|/supply at ``pwm_frequency``, armature inductance ``L_a``). At light
+load the current then stops within each period (discontinuous conduction), and a motor that the body
+drives faster than its duty "wants" neither brakes nor drives: the back-EMF damping D largely vanishes.
+The current is the exact period average of the piecewise-exponential armature current in periodic
+steady state; τ = K_a r_e R Eᵀ i(u, φ̇) − R Eᵀ(r_e² k_v φ̇) replaces (K_a r_e/R_a) R Eᵀ u − D ξ̇.
+
+Masses and inertias of the Nexus are not published; the defaults are assumptions (NOTES.md §3):
+m1 = 2.5 kg, m2 = 0.3 kg, J1 = 0.04 kg m², J2 = ½ m2 r², J3 = ¼ m2 r² + m2 (0.04 m)²/12. Geometry
+(r, l1, l2) is the firmware's; the motor is the Faulhaber 2342-012CR with a 64:1 gearbox.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from neurotrack.description import option, param, system
+from neurotrack.errors import ConfigError
+from neurotrack.kinematic.mecanum_ik import jacobian, rotation
+from neurotrack.plants.base import Plant
+from neurotrack.plants.friction import viscous_coulomb
+from neurotrack.registry import register
+
+Array = jax.Array
+
+B_SKEW = ((0.0, 1.0, 0.0), (-1.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+POSE_NAMES = ("x", "y", "theta")
+WHEEL_NAMES = ("w1", "w2", "w3", "w4")
+
+
+def fast_decay_current(u: Array, emf: Array, supply: Array, R: Array, L: Array, period: Array) -> Array:
+    """Period-average armature current of a PWM bridge with fast-decay (diode) freewheeling.
+
+    Duty D = |u|/supply. On: L i' = V_s − R i − E; off: L i' = −V_s − R i − E while i > 0, then i = 0
+    (discontinuous conduction). Periodic steady state, solved exactly; direction by the sign of u."""
+    sgn = jnp.where(u < 0.0, -1.0, 1.0)
+    D = jnp.clip(jnp.abs(u) / supply, 0.0, 1.0)
+    E = jnp.maximum(sgn * emf, -0.999 * supply)  # back-EMF in the driven direction (> −V_s: off-current < 0)
+    tau = L / R
+    t_on, t_off = D * period, (1.0 - D) * period
+    a_on, a_off = jnp.exp(-t_on / tau), jnp.exp(-t_off / tau)
+    i_on, i_off = (supply - E) / R, (-supply - E) / R   # asymptotes of the two phases (i_off < 0)
+    den = jnp.maximum(1.0 - a_on * a_off, 1e-300)
+    i0 = (i_off * (1.0 - a_off) + i_on * (1.0 - a_on) * a_off) / den  # CCM start-of-period current
+
+    def seg(i_ss: Array, i_start: Array, s: Array) -> Array:  # ∫ of i_ss + (i_start − i_ss) e^{−t/τ}
+        return i_ss * s + (i_start - i_ss) * tau * (1.0 - jnp.exp(-s / tau))
+
+    i1_ccm = i_on + (i0 - i_on) * a_on
+    q_ccm = seg(i_on, i0, t_on) + seg(i_off, i1_ccm, t_off)
+    i1 = jnp.maximum(i_on * (1.0 - a_on), 0.0)                        # DCM: start at 0
+    t_zero = jnp.minimum(tau * jnp.log((i1 - i_off) / (-i_off)), t_off)
+    q_dcm = seg(i_on, 0.0, t_on) + seg(i_off, i1, t_zero)
+    return sgn * jnp.where(i0 >= 0.0, q_ccm, q_dcm) / period
+
+
+@register("plant", "mecanum")
+@system
+class Mecanum(Plant):
+    """Nexus 4-WOMR: rigid body on four Mecanum wheels, four DC motors, per-wheel friction, 12 V supply."""
+
+    wheel_radius: float = param(0.05, check="positive", doc="r, m")
+    l1: float = param(0.1524, check="positive", doc="half wheelbase along R1, m (firmware)")
+    l2: float = param(0.1505, check="positive", doc="half track along R2, m (firmware)")
+    gear_ratio: float = param(64.0, check="positive", doc="r_e, motor turns per wheel turn")
+    K_a: float = param(0.0134, check="positive", doc="motor torque constant, N m/A (Faulhaber 2342-012CR)")
+    K_b: float = param(0.0134, check="positive", doc="back-EMF constant, V s/rad")
+    R_a: float = param(1.9, check="positive", doc="armature resistance, ohm")
+    J_m: float = param(5.7e-7, check="nonneg", doc="rotor inertia, kg m^2")
+    k_v: float = param(1e-5, check="nonneg", doc="motor viscous friction at the rotor, N m s/rad")
+    m1: float = param(2.5, check="positive", doc="body mass, kg (assumed)")
+    m2: float = param(0.3, check="positive", doc="mass of each wheel, kg (assumed)")
+    J1: float = param(0.04, check="positive", doc="body yaw inertia, kg m^2 (assumed)")
+    J2: float = param(3.75e-4, check="nonneg", doc="wheel inertia about its shaft, ½ m2 r² (assumed)")
+    J3: float = param(2.275e-4, check="nonneg", doc="wheel inertia about a vertical axis, ¼m2r² + m2(0.04)²/12")
+    supply: float = param(12.0, check="positive", doc="armature voltage limit ±supply, V")
+    friction_viscous: Array = param((0.004, 0.010, 0.007, 0.002), shape=(4,), check="nonneg",
+                                    doc="per-wheel viscous friction at the wheel shaft, N m s/rad")
+    friction_coulomb: Array = param((0.04, 0.10, 0.07, 0.02), shape=(4,), check="nonneg",
+                                    doc="per-wheel Coulomb friction at the wheel shaft, N m")
+    coulomb_eps: float = param(0.1, check="positive", doc="tanh smoothing of Coulomb friction, rad/s")
+    body_viscous: Array = param((0.0, 0.0, 0.0), shape=(3,), check="nonneg",
+                                doc="floor/roller scrub on body-frame (v_x, v_y, θ̇): N s/m, N s/m, N m s")
+    disturbance_amp: Array = param((0.0, 0.0, 0.0), shape=(3,), doc="δ_ext amplitude on (x, y, θ): N, N, N m")
+    disturbance_freq: float = param(0.5, check="nonneg", doc="δ_ext = amp ⊙ (sin ωt, cos ωt, sin ωt), rad/s")
+    drive: str = option("linear", choices=("linear", "fast-decay"),
+                        doc="armature voltage = u (eq. 2), or a fast-decay PWM bridge (log hypothesis)")
+    L_a: float = param(65e-6, check="positive", doc="armature inductance, H (fast-decay drive only)")
+    pwm_frequency: float = param(31250.0, check="positive", doc="PWM frequency, Hz (firmware: 31.25 kHz)")
+    pose0: Array = param((0.0, 1.0, 0.0), shape=(3,), doc="ξ(0) = (x, y, θ): m, m, rad")
+    rate0: Array = param((0.0, 0.0, 0.0), shape=(3,), doc="ξ̇(0), world frame")
+    wheel_errors: bool = option(True, doc="also track wheel speeds w1..w4 (needs a reference with pose_rate)")
+
+    state_names = ("x", "y", "theta", "xdot", "ydot", "thetadot")
+    input_names = ("u1", "u2", "u3", "u4")
+
+    @property
+    def tracked_names(self) -> tuple[str, ...]:  # type: ignore[override]
+        return POSE_NAMES + (WHEEL_NAMES if self.wheel_errors else ())
+
+    # --- the matrices of eq. (3) -------------------------------------------------------------------
+    def jacobian(self) -> Array:
+        return jacobian(self.wheel_radius, self.l1, self.l2)
+
+    def reflected_inertia(self) -> Array:
+        """J2 + J_m r_e²: wheel plus rotor inertia seen at the wheel shaft."""
+        return self.J2 + self.J_m * self.gear_ratio**2
+
+    def mass_matrix(self) -> Array:
+        """M = M_R + (J2 + J_m r_e²) EᵀE (constant, diagonal)."""
+        m = self.m1 + 4.0 * self.m2
+        jz = 4.0 * self.m2 * (self.l1**2 + self.l2**2) + self.J1 + 4.0 * self.J3
+        E = self.jacobian()
+        return jnp.diag(jnp.stack([m, m, jz])) + self.reflected_inertia() * (E.T @ E)
+
+    def coriolis(self, theta_dot: Array) -> Array:
+        """C(θ̇) = (4/r²)(J2 + J_m r_e²) θ̇ B."""
+        return (4.0 / self.wheel_radius**2) * self.reflected_inertia() * theta_dot * jnp.asarray(B_SKEW)
+
+    def damping(self) -> Array:
+        """D = r_e² (K_a K_b / R_a + k_v) EᵀE."""
+        E = self.jacobian()
+        return self.gear_ratio**2 * (self.K_a * self.K_b / self.R_a + self.k_v) * (E.T @ E)
+
+    def voltage_gain(self) -> Array:
+        """K_a r_e / R_a: stall torque per volt at the wheel shaft, N m/V."""
+        return self.K_a * self.gear_ratio / self.R_a
+
+    def generalized_force(self, theta: Array, u: Array) -> Array:
+        """τ = (K_a r_e / R_a) R(θ) Eᵀ u."""
+        return self.voltage_gain() * (rotation(theta) @ (self.jacobian().T @ u))
+
+    # --- what eq. (3) leaves out: δ ---------------------------------------------------------------
+    def wheel_rates(self, x: Array) -> Array:
+        """φ̇ = E R(θ)ᵀ ξ̇ (what the encoders measure)."""
+        return self.jacobian() @ (rotation(x[2]).T @ x[3:6])
+
+    def wheel_friction(self, phi_dot: Array) -> Array:
+        return viscous_coulomb(phi_dot, jnp.asarray(self.friction_viscous), jnp.asarray(self.friction_coulomb),
+                               self.coulomb_eps)
+
+    def disturbance(self, x: Array, t: Array) -> Array:
+        """δ = R Eᵀ F_w(φ̇) + R B_b Rᵀ ξ̇ + δ_ext(t): unknown to the controllers."""
+        R = rotation(x[2])
+        wheels = R @ (self.jacobian().T @ self.wheel_friction(self.wheel_rates(x)))
+        body = R @ (jnp.asarray(self.body_viscous) * (R.T @ x[3:6]))
+        w = self.disturbance_freq * t
+        ext = jnp.asarray(self.disturbance_amp) * jnp.stack([jnp.sin(w), jnp.cos(w), jnp.sin(w)])
+        return wheels + body + ext
+
+    def armature_current(self, u: Array, phi_dot: Array) -> Array:
+        """Mean armature currents (A) under voltage commands u at wheel rates φ̇, for ``drive``."""
+        emf = self.K_b * self.gear_ratio * phi_dot
+        if self.drive == "linear":
+            return (u - emf) / self.R_a
+        return fast_decay_current(u, emf, self.supply, self.R_a, self.L_a, 1.0 / self.pwm_frequency)
+
+    def drive_force(self, x: Array, u: Array) -> Array:
+        """τ − D ξ̇ of eq. (3): what the motors put on the body, back-EMF and rotor friction included."""
+        phi_dot = self.wheel_rates(x)
+        if self.drive == "linear":  # eq. (3) as written
+            return self.generalized_force(x[2], u) - self.damping() @ x[3:6]
+        shaft = (self.K_a * self.gear_ratio * self.armature_current(u, phi_dot)
+                 - self.gear_ratio**2 * self.k_v * phi_dot)
+        return rotation(x[2]) @ (self.jacobian().T @ shaft)
+
+    def dynamics(self, x: Array, u: Array, t: Array) -> Array:
+        xi_dot = x[3:6]
+        force = self.drive_force(x, u) - self.coriolis(x[5]) @ xi_dot - self.disturbance(x, t)
+        return jnp.concatenate([xi_dot, jnp.linalg.solve(self.mass_matrix(), force)])  # eq. (3)
+
+    # --- energy bookkeeping (tests, diagnostics) ----------------------------------------------------
+    def kinetic_energy(self, x: Array) -> Array:
+        """½ ξ̇ᵀ M ξ̇ (body, wheels and rotors)."""
+        return 0.5 * x[3:6] @ (self.mass_matrix() @ x[3:6])
+
+    def power_in(self, x: Array, u: Array) -> Array:
+        """ξ̇ᵀτ = (K_a r_e/R_a) φ̇ᵀu: the power the voltages put into eq. (3)."""
+        return x[3:6] @ self.generalized_force(x[2], u)
+
+    def power_out(self, x: Array, t: Array) -> Array:
+        """ξ̇ᵀ(D ξ̇ + δ): power leaving through back-EMF damping, friction and δ_ext (C does no work;
+        linear drive)."""
+        return x[3:6] @ (self.damping() @ x[3:6] + self.disturbance(x, t))
+
+    # --- plant interface ---------------------------------------------------------------------------
+    def initial_state(self) -> Array:
+        return jnp.concatenate([jnp.asarray(self.pose0, float), jnp.asarray(self.rate0, float)])
+
+    def measure(self, x: Array) -> dict[str, Array]:
+        return {"xi": x[:3], "xi_dot": x[3:6], "wheel_rates": self.wheel_rates(x)}
+
+    def saturate(self, u: Array) -> Array:
+        return jnp.clip(u, -self.supply, self.supply)
+
+    def tracking_errors(self, x: Array, ref: dict[str, Array]) -> dict[str, Array]:
+        e = ref["pose"] - x[:3]  # θ unwrapped on purpose: the reference spins
+        out = {n: e[i] for i, n in enumerate(POSE_NAMES)}
+        if self.wheel_errors:
+            if "pose_rate" not in ref:
+                raise ConfigError("plant.wheel_errors: the reference gives no pose_rate (world-frame ξ̇_d); "
+                                  "use a planar path or set plant.wheel_errors = false")
+            e_w = self.jacobian() @ (rotation(ref["pose"][2]).T @ ref["pose_rate"]) - self.wheel_rates(x)
+            out.update({n: e_w[i] for i, n in enumerate(WHEEL_NAMES)})
+        return out
+
+    def record(self, x: Array) -> dict[str, Array]:
+        rec = super().record(x)
+        w = self.wheel_rates(x)
+        rec.update({n: w[i] for i, n in enumerate(WHEEL_NAMES)})
+        return rec
