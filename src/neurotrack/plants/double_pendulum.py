@@ -1,0 +1,91 @@
+"""Point-mass double pendulum (004, section 4; its Refs. 20–21) with joint torques, friction, disturbance.
+
+The paper's equations (link i's equation divided by l_i), with the inputs added:
+
+    (m1+m2) l1 θ̈1 + m2 l2 θ̈2 cos(θ1−θ2) + m2 l2 θ̇2² sin(θ1−θ2) + (m1+m2) g sin θ1 = (τ1 − b1 θ̇1 + d1)/l1
+    m2 l1 θ̈1 cos(θ1−θ2) + m2 l2 θ̈2 − m2 l1 θ̇1² sin(θ1−θ2) + m2 g sin θ2 = (τ2 − b2 θ̇2 + d2)/l2
+
+i.e. the Lagrangian form M(q) q̈ + c(q, q̇) + G(q) = τ − B q̇ + d(t) with the symmetric mass matrix
+M = [[(m1+m2) l1², m2 l1 l2 cos(θ1−θ2)], [m2 l1 l2 cos(θ1−θ2), m2 l2²]] (multiply row i by l_i).
+τ are joint torques (N m); with l1 = l2 = 1 m (the default) they are the paper's u1, u2 exactly.
+The disturbance d(t) = a ⊙ sin(ω t + φ) is bounded and unknown to every controller.
+
+State (q1, q2, dq1, dq2) = (θ1, θ2, θ̇1, θ̇2), angles from the downward vertical.
+"""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+
+from neurotrack.description import param, system
+from neurotrack.plants.base import Plant
+from neurotrack.registry import register
+
+Array = jax.Array
+
+
+def _solve2(M: Array, b: Array) -> Array:
+    """M⁻¹ b for a 2 × 2 M by Cramer's rule (one fused expression, no LU call in the step)."""
+    det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+    return jnp.stack([M[1, 1] * b[0] - M[0, 1] * b[1], M[0, 0] * b[1] - M[1, 0] * b[0]]) / det
+
+
+@register("plant", "double-pendulum")
+@system
+class DoublePendulum(Plant):
+    """The chaotic double pendulum of 004 with torques on both joints."""
+
+    m1: float = param(1.0, check="positive", doc="kg (not given in the paper)")
+    m2: float = param(1.0, check="positive", doc="kg (not given in the paper)")
+    l1: float = param(1.0, check="positive", doc="m (not given in the paper)")
+    l2: float = param(1.0, check="positive", doc="m (not given in the paper)")
+    g: float = param(9.81, check="nonneg", doc="m/s^2")
+    friction: Array = param((0.1, 0.1), shape=(2,), check="nonneg", doc="b1, b2: viscous, N m s/rad")
+    disturbance_amp: Array = param((0.0, 0.0), shape=(2,), doc="a of d(t) = a sin(ω t + φ), N m")
+    disturbance_freq: Array = param((0.7, 1.3), shape=(2,), check="nonneg", doc="ω, rad/s")
+    disturbance_phase: Array = param((0.0, 1.0), shape=(2,), doc="φ, rad")
+    q0: Array = param((0.0, 0.0), shape=(2,), doc="initial angles, rad")
+    dq0: Array = param((0.0, 0.0), shape=(2,), doc="initial rates, rad/s")
+
+    state_names = ("q1", "q2", "dq1", "dq2")
+    input_names = ("tau1", "tau2")
+    tracked_names = ("q1", "q2", "dq1", "dq2")
+
+    def initial_state(self) -> Array:
+        return jnp.concatenate([jnp.asarray(self.q0, float), jnp.asarray(self.dq0, float)])
+
+    def mass_matrix(self, q: Array) -> Array:
+        """M(q), symmetric positive definite."""
+        c = jnp.cos(q[0] - q[1])
+        m12 = self.m2 * self.l1 * self.l2 * c
+        return jnp.array([[(self.m1 + self.m2) * self.l1**2, m12], [m12, self.m2 * self.l2**2]])
+
+    def bias_forces(self, q: Array, dq: Array) -> Array:
+        """c(q, q̇) + G(q): the centripetal and gravity terms of the equations above (times l_i)."""
+        s = jnp.sin(q[0] - q[1])
+        l12 = self.m2 * self.l1 * self.l2
+        centripetal = jnp.stack([l12 * dq[1] ** 2 * s, -l12 * dq[0] ** 2 * s])
+        gravity = self.g * jnp.stack([(self.m1 + self.m2) * self.l1 * jnp.sin(q[0]), self.m2 * self.l2 * jnp.sin(q[1])])
+        return centripetal + gravity
+
+    def disturbance(self, t: Array) -> Array:
+        return jnp.asarray(self.disturbance_amp) * jnp.sin(
+            jnp.asarray(self.disturbance_freq) * t + jnp.asarray(self.disturbance_phase))
+
+    def dynamics(self, x: Array, u: Array, t: Array) -> Array:
+        q, dq = x[:2], x[2:]
+        force = u - jnp.asarray(self.friction) * dq + self.disturbance(t) - self.bias_forces(q, dq)
+        ddq = _solve2(self.mass_matrix(q), force)
+        return jnp.concatenate([dq, ddq])
+
+    def energy(self, x: Array) -> Array:
+        """½ q̇ᵀ M(q) q̇ − (m1+m2) g l1 cos θ1 − m2 g l2 cos θ2: conserved when τ = b = d = 0."""
+        q, dq = x[:2], x[2:]
+        kinetic = 0.5 * dq @ (self.mass_matrix(q) @ dq)
+        potential = -self.g * ((self.m1 + self.m2) * self.l1 * jnp.cos(q[0]) + self.m2 * self.l2 * jnp.cos(q[1]))
+        return kinetic + potential
+
+    def tracking_errors(self, x: Array, ref: dict[str, Array]) -> dict[str, Array]:
+        e = jnp.concatenate([ref["q"], ref["dq"]]) - x
+        return dict(zip(self.tracked_names, e, strict=True))
