@@ -1,0 +1,80 @@
+"""Replay sample k of a sweep from its directory: the same overrides, the same program, the same row.
+
+The manifest gives sample k's values (they depend only on the seed and k), and k's chunk is run again
+as the same padded batch, so the replay is the run the sweep made, bit for bit on the same kind of
+machine. It costs one chunk (``chunk_size`` runs). ``neurotrack run NAME --set ...`` with
+``override_strings`` runs the sample alone instead; that unbatched program rounds differently, to
+about 1e-14.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from neurotrack.errors import ConfigError
+from neurotrack.results import Result
+from neurotrack.sweep.rows import result_row
+from neurotrack.sweep.runner import replay_result
+from neurotrack.sweep.sampling import SweepPlan
+from neurotrack.sweep.store import SweepStore
+
+
+@dataclass
+class Replay:
+    sample: int
+    result: Result
+    row: dict[str, Any]                 # the replay's row
+    stored: dict[str, Any] | None       # the sweep's row, when it is on disk
+    overrides: list[str]                # every override of the sample, as --set text
+
+    @property
+    def max_rel_diff(self) -> float | None:
+        """Largest relative difference between the replay's and the stored row's numbers (0.0: equal)."""
+        if self.stored is None:
+            return None
+        worst = 0.0
+        for k, a in self.row.items():
+            b = self.stored.get(k)
+            if isinstance(a, bool) or not isinstance(a, int | float) or b is None:
+                if a != b:
+                    return math.inf
+                continue
+            b = float(b)
+            if math.isnan(a) and math.isnan(b):
+                continue
+            worst = max(worst, abs(a - b) / max(abs(b), 1e-300) if a != b else 0.0)
+        return worst
+
+
+def replay_sample(out: str | Path, k: int) -> Replay:
+    store = SweepStore(out)
+    if not store.manifest_path.exists():
+        raise ConfigError(f"{out}: no sweep.json here (not a sweep directory)")
+    plan = SweepPlan(store.read_manifest())
+    result = replay_result(plan, k)
+    return Replay(sample=k, result=result, row=result_row(k, plan.values(k), result),
+                  stored=_stored_row(store, plan, k), overrides=plan.override_strings(k))
+
+
+def _stored_row(store: SweepStore, plan: SweepPlan, k: int) -> dict[str, Any] | None:
+    path = store.out / "runs.parquet"
+    if not path.exists():
+        path = store.chunk_path(k // plan.manifest.chunk_size)
+    if not path.exists():
+        return None
+    df = pd.read_parquet(path)
+    hit = df[df["sample"] == k]
+    return None if hit.empty else {c: _plain(v) for c, v in hit.iloc[0].items()}
+
+
+def _plain(v: Any) -> Any:
+    """numpy values from pandas -> Python values, so they compare with a fresh row."""
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    return v.item() if isinstance(v, np.generic) else v

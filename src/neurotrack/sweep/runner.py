@@ -1,0 +1,150 @@
+"""Run a sweep: chunks of samples, each one vmapped ``run_batch``, written as they finish; resumable.
+
+Every chunk is one batch of ``chunk_size`` runs (at most ``--chunk``, balanced; the last chunk padded
+with copies of its last sample, whose results are dropped), so a whole sweep compiles one program per
+process. A chunk is computed by
+``compute_chunk(manifest, index)`` – in this process, or on a Dask worker (``--scheduler``); either
+way this process writes the chunk's Parquet file as soon as its rows arrive. A rerun with the same
+``--out`` and the same spec skips every chunk already on disk; a different spec is refused.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import json
+import time
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+from neurotrack.errors import ConfigError
+from neurotrack.results import Result
+from neurotrack.runner import run_batch
+from neurotrack.sweep.manifest import SweepManifest
+from neurotrack.sweep.rows import result_row
+from neurotrack.sweep.sampling import SweepPlan
+from neurotrack.sweep.store import SweepStore
+from neurotrack.sweep.summary import plot_histograms, summarize
+from neurotrack.sweep.validate import signature, validate_plan
+
+_PLANS: dict[str, SweepPlan] = {}
+
+
+def plan_for(manifest: dict[str, Any]) -> SweepPlan:
+    """The plan of a manifest dict, built once per process (a worker computes many chunks of one sweep)."""
+    key = json.dumps(manifest, sort_keys=True)
+    if key not in _PLANS:
+        _PLANS[key] = SweepPlan(SweepManifest.from_dict(manifest))
+    return _PLANS[key]
+
+
+def compute_chunk(manifest: dict[str, Any], index: int) -> list[dict[str, Any]]:
+    """The rows of chunk ``index``: a top-level function of plain data, so Dask can ship it to a worker."""
+    plan = plan_for(manifest)
+    return [result_row(i, plan.values(i), r) for i, r in chunk_results(plan, index)]
+
+
+def chunk_results(plan: SweepPlan, index: int) -> list[tuple[int, Result]]:
+    """(sample, Result) for every sample of chunk ``index``, run as one padded batch."""
+    m = plan.manifest
+    samples = list(m.chunk_range(index))
+    if not samples:
+        raise ConfigError(f"chunk {index}: out of range (this sweep has chunks 0..{m.n_chunks - 1})")
+    scenarios = [plan.scenario(i) for i in samples]
+    sig = signature(scenarios[0])
+    for i, sc in zip(samples, scenarios, strict=True):
+        if signature(sc) != sig:
+            raise ConfigError(f"sample {i}: its values change the compiled structure; a sweep may vary numeric "
+                              "values only")
+    padded = scenarios + [scenarios[-1]] * (m.chunk_size - len(scenarios))
+    return list(zip(samples, run_batch(padded)[: len(samples)], strict=True))
+
+
+def replay_result(plan: SweepPlan, k: int) -> Result:
+    """Sample ``k`` recomputed exactly as the sweep computed it: its whole chunk, the same program."""
+    plan.values(k)  # range check
+    return dict(chunk_results(plan, k // plan.manifest.chunk_size))[k]
+
+
+@dataclass
+class SweepOutcome:
+    out: Path
+    rows: pd.DataFrame
+    summary: dict[str, Any]
+    files: list[Path] = field(default_factory=list)
+
+
+def run_sweep(manifest: SweepManifest, out: str | Path, scheduler: str | None = None, plots: bool = True,
+              console: Console | None = None) -> SweepOutcome:
+    """Validate, resume or start the sweep in ``out``, compute the missing chunks, summarize."""
+    t0 = time.perf_counter()
+    plan = SweepPlan(manifest)
+    validate_plan(plan)
+    store = SweepStore(out)
+    with store.lock():
+        _adopt_manifest(store, manifest)
+        done = store.done_chunks(manifest)
+        missing = [c for c in range(manifest.n_chunks) if c not in done]
+        if scheduler is None:
+            stream: Iterable[tuple[int, list[dict]]] = ((c, compute_chunk(manifest.to_dict(), c)) for c in missing)
+        else:
+            from neurotrack.sweep.distributed import chunks_on_cluster
+
+            stream = chunks_on_cluster(scheduler, manifest.to_dict(), missing)
+        with contextlib.closing(iter(stream)) as it:
+            _drain(it, store, manifest, done, console or Console(stderr=True))
+        rows = store.read_rows(manifest)
+        files = store.write_runs(rows)
+        summary = summarize(rows, manifest.scenario)
+        if plots:
+            files += _figures(plan, rows, summary, store.out)
+        summary["run"] = {"chunks": manifest.n_chunks, "chunk_size": manifest.chunk_size,
+                          "chunks_computed": len(missing), "chunks_resumed": len(done), "scheduler": scheduler,
+                          "wall_time_s": time.perf_counter() - t0}
+        (store.out / "summary.json").write_text(json.dumps(summary, indent=2))
+        files.append(store.out / "summary.json")
+    return SweepOutcome(out=store.out, rows=rows, summary=summary, files=files)
+
+
+def _adopt_manifest(store: SweepStore, manifest: SweepManifest) -> None:
+    old = store.read_manifest()
+    if old is None:
+        store.write_manifest(manifest)
+        return
+    diff = old.differences(manifest)
+    if diff:
+        raise ConfigError(f"{store.out}: holds a different sweep ({'; '.join(diff)}); use another --out or "
+                          "delete that directory")
+
+
+def _drain(stream: Iterator[tuple[int, list[dict]]], store: SweepStore, manifest: SweepManifest, done: set[int],
+           console: Console) -> None:
+    """Write each chunk as it arrives; the progress bar counts samples and chunks."""
+    columns = (TextColumn("sweep {task.description}"), BarColumn(), MofNCompleteColumn(),
+               TextColumn("samples · chunks {task.fields[chunks]}"), TimeElapsedColumn(), TimeRemainingColumn())
+    n_done = len(done)
+    done_samples = sum(len(manifest.chunk_range(c)) for c in done)
+    with Progress(*columns, console=console, transient=False) as progress:
+        task = progress.add_task(manifest.scenario, total=manifest.samples, completed=done_samples,
+                                 chunks=f"{n_done}/{manifest.n_chunks}")
+        for c, rows in stream:
+            store.write_chunk(c, rows)
+            n_done += 1
+            progress.update(task, advance=len(rows), chunks=f"{n_done}/{manifest.n_chunks}")
+
+
+def _figures(plan: SweepPlan, rows: pd.DataFrame, summary: dict[str, Any], out: Path) -> list[Path]:
+    files = [plot_histograms(rows, summary, out)]
+    worst = summary["worst"]
+    if worst is not None:
+        result = replay_result(plan, worst["sample"])
+        files += result.save(out / "worst", plots=False)
+        label = f"{result.scenario} · sample {worst['sample']}"  # titles the figures
+        files += dataclasses.replace(result, scenario=label).plot(out / "worst")
+    return files

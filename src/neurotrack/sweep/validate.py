@@ -1,0 +1,116 @@
+"""Refuse a sweep that cannot run as one vmapped program, before anything is computed or written.
+
+A batch is one compiled program, so only traced parameters (``param`` fields) may vary; a static
+option (``option`` fields: ``sim.t_final``, ``sim.dt``, ``sim.mode`` and the other run settings,
+sizes like ``controller.network.n_hidden``, strings, flags, any ``*.kind``) fixes the program's shape.
+The field metadata says which is which (``sim.noise_std``, ``sim.jitter``, ``sim.noise_seed`` and
+``sim.divergence_limit`` are parameters and may vary); as a second line, sample 0 must have the base
+scenario's pytree structure and leaf shapes. Unknown keys and bad values are found by building the
+base scenario with each spec's sample-0 value (every value of a ``choice``), so the error names the
+spec. Values outside a checked field's range (``check="positive"`` or ``"nonneg"``) are found for
+every sample up front: bounded distributions by their support, ``normal`` by drawing every sample.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+from typing import Any
+
+import jax
+import numpy as np
+
+from neurotrack.description import config_key
+from neurotrack.errors import ConfigError
+from neurotrack.registry import lookup
+from neurotrack.scenarios.loader import SECTIONS, Scenario
+from neurotrack.sim.closed_loop import SimSettings
+from neurotrack.sweep.sampling import SweepPlan, current_value, set_element
+from neurotrack.sweep.spec import VarySpec
+
+
+def validate_plan(plan: SweepPlan) -> None:
+    """Every check above; a one-line ConfigError naming the offending spec."""
+    _check_duplicates(plan.varies)
+    fields = {v.column: _field_or_static(plan.base, v) for v in plan.varies}
+    values0 = plan.values(0)
+    for v in plan.varies:
+        # every value a choice can take, or sample 0's: each alone on the base scenario
+        for value in (v.args if v.dist == "choice" else (values0[v.column],)):
+            _build_one(plan, v, value)
+    _check_ranges(plan, fields)
+    if signature(plan.scenario(0)) != signature(plan.base):
+        raise ConfigError(f"--vary {', '.join(repr(v.text) for v in plan.varies)}: the varied values change the "
+                          "compiled program's structure or array shapes; a sweep may vary numeric values only")
+
+
+def _build_one(plan: SweepPlan, v: VarySpec, value: Any) -> None:
+    pair = (v.key, value)
+    if v.index is not None:
+        arr = copy.deepcopy(current_value(plan.base, v))
+        set_element(arr, v, value)
+        pair = (v.key, arr)
+    try:
+        plan.build([pair])
+    except ConfigError as exc:
+        raise ConfigError(f"--vary '{v.text}': {exc}") from None
+
+
+def signature(sc: Scenario) -> Any:
+    """What must agree across a batch: the loop's pytree structure (static options) and leaf shapes."""
+    leaves, treedef = jax.tree_util.tree_flatten(sc.loop)
+    return treedef, tuple((np.shape(x), np.asarray(x).dtype.kind) for x in leaves)
+
+
+def _check_duplicates(varies: list[VarySpec]) -> None:
+    seen: dict[str, VarySpec] = {}
+    whole = {v.key: v for v in varies if v.index is None}
+    for v in varies:
+        if v.column in seen:
+            raise ConfigError(f"--vary '{v.text}': '{v.column}' is varied twice (also by '{seen[v.column].text}')")
+        seen[v.column] = v
+        if v.index is not None and v.key in whole:
+            raise ConfigError(f"--vary '{v.text}': '{v.key}' is also varied as a whole by '{whole[v.key].text}'")
+
+
+def _field_or_static(base: Scenario, v: VarySpec) -> dataclasses.Field | None:
+    """The description field behind ``v.key``; a ConfigError when it is static; None when unknown here."""
+    section, _, rest = v.key.partition(".")
+    if section not in SECTIONS:
+        raise ConfigError(f"--vary '{v.text}': unknown section '{section}' (known: {', '.join(SECTIONS)})")
+    if rest == "kind":
+        raise _static(v, "it picks the class, and so the whole compiled program")
+    cls = SimSettings if section == "sim" else lookup(section, base.table[section]["kind"], f"{section}.kind")
+    for f in dataclasses.fields(cls):
+        if f.init and config_key(f) == rest:
+            if f.metadata.get("static", False):
+                raise _static(v, "a static option fixes the compiled program's shape")
+            return f
+    return None  # the build reports the unknown key with the known ones
+
+
+def _static(v: VarySpec, why: str) -> ConfigError:
+    return ConfigError(f"--vary '{v.text}': '{v.key}' cannot vary within a sweep ({why}); "
+                       f"run one sweep per value with --set {v.key}=...")
+
+
+def _check_ranges(plan: SweepPlan, fields: dict[str, dataclasses.Field | None]) -> None:
+    for v in plan.varies:
+        f = fields[v.column]
+        check = f.metadata.get("check") if f is not None else None
+        if check not in ("positive", "nonneg"):
+            continue
+        bad = (lambda x: not x > 0) if check == "positive" else (lambda x: not x >= 0)
+        support = v.support()
+        if support is not None:
+            if bad(support[0]):
+                raise ConfigError(f"--vary '{v.text}': can draw {support[0]:g}, but {v.key} must be "
+                                  f"{'positive' if check == 'positive' else 'non-negative'}")
+            continue
+        if v.dist == "normal":
+            for i in range(plan.manifest.samples):
+                x = plan.values(i)[v.column]
+                if bad(x):
+                    raise ConfigError(f"--vary '{v.text}': sample {i} draws {x:.6g}, but {v.key} must be "
+                                      f"{'positive' if check == 'positive' else 'non-negative'}; narrow the "
+                                      "distribution or use uniform")
