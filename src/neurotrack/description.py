@@ -39,9 +39,23 @@ def system(cls: type) -> type:
     if "__post_init__" not in cls.__dict__:
         cls.__post_init__ = _arrays_from_sequences  # set before dataclass() so __init__ calls it
     cls = dataclasses.dataclass(frozen=True, eq=False)(cls)
-    data = [f.name for f in dataclasses.fields(cls) if not f.metadata.get("static", False)]
-    meta = [f.name for f in dataclasses.fields(cls) if f.metadata.get("static", False)]
-    jax.tree_util.register_dataclass(cls, data_fields=data, meta_fields=meta)
+    data = tuple(f.name for f in dataclasses.fields(cls) if not f.metadata.get("static", False))
+    meta = tuple(f.name for f in dataclasses.fields(cls) if f.metadata.get("static", False))
+
+    # The class is part of the static data: a subclass (a test's flipped law, say) is a different
+    # program. (``register_dataclass`` treedefs of a class and its subclass compare equal.)
+    def flatten(obj: Any) -> tuple[list, tuple]:
+        return [getattr(obj, n) for n in data], (cls, tuple(getattr(obj, n) for n in meta))
+
+    def unflatten(aux: tuple, children: Any) -> Any:
+        obj = object.__new__(cls)  # no __init__: children may be tracers or placeholders
+        for n, v in zip(data, children, strict=True):
+            object.__setattr__(obj, n, v)
+        for n, v in zip(meta, aux[1], strict=True):
+            object.__setattr__(obj, n, v)
+        return obj
+
+    jax.tree_util.register_pytree_node(cls, flatten, unflatten)
     return cls
 
 
