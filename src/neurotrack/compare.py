@@ -24,6 +24,7 @@ from neurotrack.metrics import TRACKING_KEYS, position_rms_steady
 from neurotrack.results import Result
 from neurotrack.runner import run_batch, run_scenario
 from neurotrack.scenarios.loader import Scenario, load_scenario, parse_override
+from neurotrack.textsplit import split_top_level
 
 _LABEL = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]*$")  # also a directory name under --out
 
@@ -45,23 +46,7 @@ def _check_label(label: str, where: str) -> str:
 
 def split_assignments(text: str) -> list[str]:
     """Split ``a=1,b=[1, 2],c="x,y"`` at the commas outside brackets and quotes."""
-    parts, depth, quote, cur = [], 0, "", []
-    for ch in text:
-        if quote:
-            quote = "" if ch == quote else quote
-        elif ch in "\"'":
-            quote = ch
-        elif ch in "[{(":
-            depth += 1
-        elif ch in "]})":
-            depth -= 1
-        elif ch == "," and depth == 0:
-            parts.append("".join(cur))
-            cur = []
-            continue
-        cur.append(ch)
-    parts.append("".join(cur))
-    return [p.strip() for p in parts if p.strip()]
+    return [p for p in split_top_level(text) if p]
 
 
 def parse_variant(spec: str) -> Variant:
@@ -72,7 +57,10 @@ def parse_variant(spec: str) -> Variant:
                           f"slow:controller.gains.k1=1.0")
     label, _, rest = spec.partition(":")
     label = _check_label(label.strip(), where)
-    overrides = tuple(split_assignments(rest))
+    try:
+        overrides = tuple(split_assignments(rest))
+    except ValueError as exc:
+        raise ConfigError(f"{where}: {exc}") from None
     for o in overrides:
         try:
             parse_override(o)

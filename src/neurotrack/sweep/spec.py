@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from neurotrack.errors import ConfigError
+from neurotrack.textsplit import split_top_level
 
 _KEY = re.compile(r"^(?P<key>[A-Za-z_]\w*(?:\.[A-Za-z_]\w*)+)(?P<index>(?:\[[^\[\]]*\])*)$")
 _DIST = re.compile(r"^(?P<name>[A-Za-z_]\w*)\s*\((?P<args>.*)\)$", re.DOTALL)
@@ -110,28 +111,12 @@ def _parse_index(text: str, raw: str) -> tuple[int, ...] | None:
 
 def _split_args(text: str, raw: str) -> list[str]:
     """Split at the commas outside brackets and quotes: ``[1, 2], 3`` -> ``['[1, 2]', '3']``."""
-    parts, depth, quote, cur = [], 0, None, []
-    for ch in raw:
-        if quote:
-            quote = None if ch == quote else quote
-        elif ch in "\"'":
-            quote = ch
-        elif ch in "[(":
-            depth += 1
-        elif ch in "])":
-            depth -= 1
-            if depth < 0:
-                raise _error(text, "unbalanced brackets in the arguments")
-        elif ch == "," and depth == 0:
-            parts.append("".join(cur).strip())
-            cur = []
-            continue
-        cur.append(ch)
-    if depth or quote:
-        raise _error(text, "unbalanced brackets or quotes in the arguments")
-    last = "".join(cur).strip()
-    if last or parts:
-        parts.append(last)
+    try:
+        parts = split_top_level(raw)
+    except ValueError as exc:
+        raise _error(text, f"{exc} in the arguments") from None
+    if parts == [""]:
+        return []
     if any(p == "" for p in parts):
         raise _error(text, "empty argument")
     return parts
