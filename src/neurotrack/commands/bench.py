@@ -46,7 +46,7 @@ def bench(
             console.print(f"[bold]{name}[/bold]: batches {sizes}")
             batches += bench_run.bench_batches(name, sizes, batch_t)
         latency.append(bench_run.controller_latency(name))
-    doc = bench_run.write(out, rows, batches, latency)
+        doc = bench_run.write(out, rows, batches, latency)   # after each scenario: nothing done is lost
     t = Table(title="single run (same machine, same run)")
     for col in ("scenario", "engine", "compile s", "run s", "µs/step", "× neurotrack", "agrees (final, rms)"):
         t.add_column(col)

@@ -38,7 +38,7 @@ def sweep(
     chunk: Annotated[int, typer.Option("--chunk", help="at most this many runs per vmapped batch (and per file)")] = 64,
     out: Annotated[Path | None, typer.Option("--out", help="sweep directory (default runs/sweep-NAME)")] = None,
     scheduler: Annotated[str | None, typer.Option("--scheduler",
-                                                  help="Dask scheduler address, e.g. tcp://10.0.0.5:8786; "
+                                                  help="Dask scheduler address, e.g. tcp://127.0.0.1:8786; "
                                                        "without it the sweep runs in this process")] = None,
     no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the histogram and the worst-case figures")]
     = False,
