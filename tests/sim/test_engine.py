@@ -117,3 +117,16 @@ def test_float32_runs_agree_with_float64():
         assert f32.metrics()["tracking"][name]["rms"] == pytest.approx(f64.metrics()["tracking"][name]["rms"],
                                                                        rel=1e-3, abs=1e-5)
     assert not np.array_equal(f32["x"], f64["x"])   # really computed in single precision
+
+
+def test_batches_split_over_host_devices_with_padding():
+    import jax
+
+    from neurotrack.sim.simulate import _merge, _split, host_devices
+
+    a = np.arange(7 * 3.0).reshape(7, 3)
+    parts = _split(a, 2)
+    assert parts.shape == (2, 4, 3) and np.array_equal(parts[1, -1], a[-1])   # padded with the last run
+    np.testing.assert_array_equal(_merge(parts)[:7], a)
+    assert _merge(_split(np.zeros((5, 0)), 2)).shape == (6, 0)
+    assert host_devices() == jax.local_device_count()   # one CPU device per core unless the user set XLA

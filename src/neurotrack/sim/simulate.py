@@ -131,27 +131,35 @@ def to_precision(tree: Any, precision: str) -> Any:
     return jax.tree_util.tree_map(cast, tree)
 
 
-def compiled(fn: Any, *args: Any, precision: str = "float64") -> tuple[Any, float]:
-    """AOT-compile ``fn`` for ``args`` once per structure/shape, return (executable, compile seconds).
+def compiled(fn: Any, *args: Any, precision: str = "float64", wrap: Any = jax.jit) -> tuple[Any, float]:
+    """AOT-compile ``wrap(fn)`` for ``args`` once per structure/shape: (executable, compile seconds).
 
     A float32 program is traced with 64-bit types off, so every constant and intermediate is 32-bit.
     """
-    key = (fn, precision, _signature(args))
+    key = (fn, wrap, precision, _signature(args))
     if key in _COMPILED:
         return _COMPILED[key], 0.0
     t0 = time.perf_counter()
     with jax.enable_x64(precision == "float64"):
-        exe = jax.jit(fn).lower(*args).compile()
+        exe = wrap(fn).lower(*args).compile()
     _COMPILED[key] = exe
     return exe, time.perf_counter() - t0
 
 
-def _timed(fn: Any, loop: ClosedLoop, s0: State) -> RawRun:
+def _timed(fn: Any, loop: ClosedLoop, s0: State, devices: int = 1) -> RawRun:
+    """Compile (cached) and run; with ``devices`` > 1 the leading batch axis is split over host devices."""
     precision = loop.sim.precision
     args = (to_precision(loop, precision), to_precision(s0, precision))
-    exe, t_compile = compiled(fn, *args, precision=precision)
+    n = 0
+    if devices > 1:
+        n = np.shape(jax.tree_util.tree_leaves(s0)[0])[0]
+        args = jax.tree_util.tree_map(lambda a: _split(a, devices), args)
+    exe, t_compile = compiled(fn, *args, precision=precision, wrap=jax.pmap if devices > 1 else jax.jit)
     t0 = time.perf_counter()
     out = jax.block_until_ready(exe(*args))
+    if devices > 1:
+        out = jax.tree_util.tree_map(_merge, out)
+        out = jax.tree_util.tree_map(lambda a: a[:n], out)
     out = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float64) if np.issubdtype(np.asarray(a).dtype, np.floating)
                                  else np.asarray(a), out)
     wall = time.perf_counter() - t0
@@ -180,7 +188,31 @@ def stack(loops: list[ClosedLoop]) -> ClosedLoop:
     return jax.tree_util.tree_map(lambda *xs: jnp.stack([jnp.asarray(x) for x in xs]), *loops)
 
 
+def _split(a: Any, devices: int) -> np.ndarray:
+    """(N, ...) -> (devices, ceil(N/devices), ...), padding with copies of the last run."""
+    a = np.asarray(a)
+    per = -(-a.shape[0] // devices)
+    pad = per * devices - a.shape[0]
+    if pad:
+        a = np.concatenate([a, np.repeat(a[-1:], pad, axis=0)])
+    return a.reshape(devices, per, *a.shape[1:])
+
+
+def _merge(a: Any) -> np.ndarray:
+    """(devices, per, ...) -> (devices·per, ...)."""
+    a = np.asarray(a)
+    return a.reshape(a.shape[0] * a.shape[1], *a.shape[2:])
+
+
+def host_devices() -> int:
+    """CPU devices to split a batch over (one per core, see ``neurotrack/__init__``); 1 on accelerators."""
+    return jax.local_device_count() if jax.default_backend() == "cpu" else 1
+
+
 def simulate_batch(loops: list[ClosedLoop] | ClosedLoop) -> RawRun:
-    """N runs in one vmapped program; ``loops`` is a list, or an already stacked description."""
+    """N runs as one vmapped program, split over the CPU cores; ``loops`` is a list or a stacked description."""
     stacked = stack(loops) if isinstance(loops, list) else loops
-    return _timed(_batched_run, stacked, jax.jit(jax.vmap(_initial))(stacked))
+    s0 = jax.jit(jax.vmap(_initial))(stacked)
+    n = np.shape(jax.tree_util.tree_leaves(s0)[0])[0]
+    devices = min(host_devices(), n)
+    return _timed(_batched_run, stacked, s0, devices=devices if devices > 1 else 1)
