@@ -38,7 +38,7 @@ from neurotrack.excitation import ExcitationFields
 from neurotrack.kinematic.kanayama import kanayama, kanayama_lyapunov, pose_error
 from neurotrack.networks.dynamic import affine_control, affine_learning, affine_rate, affine_weight_lyapunov
 from neurotrack.networks.projection import check_projection, project_gain_rate
-from neurotrack.plants.diffdrive import DiffDrive, input_matrix_inv, selector
+from neurotrack.plants.diffdrive import DiffDrive, pose_rate, wheel_torques
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
 
@@ -88,7 +88,7 @@ class DNNIndirect(ExcitationFields, Controller):
             e_p = pose_error(q, r["pose"])
             return kanayama(e_p, r["vel"], self.K1, self.K2, self.K3), e_p
 
-        (v_c, e_p), (v_c_dot, _) = ref.rate(law, (q,), (selector(q[2]) @ nu,))
+        (v_c, e_p), (v_c_dot, _) = ref.rate(law, (q,), (pose_rate(q[2], nu),))
         return v_c, v_c_dot, e_p
 
     def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: DiffDrive
@@ -112,7 +112,7 @@ class DNNIndirect(ExcitationFields, Controller):
         cdot = {"xhat": affine_rate(xhat, x, u, self.lam, Wf, wg, self.slope, self.zeta), "Wf": Wf_dot,
                 "wg": wg_dot}
         # Geometry (r, L) is known to the controller; mass, inertia, friction, disturbance are not.
-        tau = input_matrix_inv(plant.wheel_radius, plant.half_axle) @ u
+        tau = wheel_torques(u, plant.wheel_radius, plant.half_axle)
         signals = {
             "v_c": x_r[0], "omega_c": x_r[1], "e1": e_p[0], "e2": e_p[1], "e3": e_p[2],
             "eid_v": e_id[0], "eid_omega": e_id[1], "et_v": e_t[0], "et_omega": e_t[1],

@@ -30,7 +30,7 @@ from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.kinematic.lyapunov_sinc import pose_error, pose_lyapunov, sinc_law, wheel_speeds
 from neurotrack.networks.rbf import gaussian_rbf, rbf_output, rbf_weight_rate, ring_centres
-from neurotrack.plants.diffdrive import selector
+from neurotrack.plants.diffdrive import pose_rate
 from neurotrack.plants.diffdrive_wheels import DiffDriveWheels, body_velocity, regressor, yaw_rate
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
@@ -120,7 +120,7 @@ class TorqueRBF(Controller):
     def commanded(self, q: Array, w: Array, ref: RefView, plant: DiffDriveWheels
                   ) -> tuple[Array, Array, Array, Array]:
         """(w_c, ẇ_c, e_p, ν_c): ẇ_c exact along q̇ = S(q)ν(w) and the reference's own motion."""
-        qdot = selector(q[2]) @ body_velocity(w, plant.wheel_radius, plant.half_axle)
+        qdot = pose_rate(q[2], body_velocity(w, plant.wheel_radius, plant.half_axle))
         (w_c, (e_p, nu_c)), (w_c_dot, _) = ref.rate(lambda q, s: self.outer(q, s, plant), (q,), (qdot,))
         return w_c, w_c_dot, e_p, nu_c
 

@@ -19,7 +19,7 @@ import jax.numpy as jnp
 
 from neurotrack.description import param, system
 from neurotrack.plants.base import Plant, wrap_angle
-from neurotrack.plants.diffdrive import selector
+from neurotrack.plants.diffdrive import pose_rate
 from neurotrack.registry import register
 
 Array = jax.Array
@@ -106,7 +106,7 @@ class DiffDriveWheels(Plant):
 
     def dynamics(self, x: Array, u: Array, t: Array) -> Array:
         w = x[3:5]
-        qdot = selector(x[2]) @ body_velocity(w, self.wheel_radius, self.half_axle)
+        qdot = pose_rate(x[2], body_velocity(w, self.wheel_radius, self.half_axle))
         return jnp.concatenate([qdot, self.wheel_acceleration(w, u, t)])
 
     def measure(self, x: Array) -> dict[str, Array]:
