@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import jax
 import numpy as np
 
 from neurotrack.metrics import effort_metrics, tracking_metrics
@@ -55,8 +56,6 @@ class Result:
             j = int(pick(raw.diverged_record))
             recs = {k: v[: j + 1] for k, v in recs.items()}
             t_div = float(recs["t"][-1] + loop.sim.record_dt)
-        import jax
-
         final = jax.tree_util.tree_map(lambda a: np.asarray(pick(a)), raw.final)
         n = 1 if index is None else int(np.shape(raw.diverged)[0])
         return cls(

@@ -35,10 +35,10 @@ import jax.numpy as jnp
 from neurotrack.controllers.base import Controller
 from neurotrack.description import option, param, system
 from neurotrack.excitation import ExcitationFields
-from neurotrack.kinematic.kanayama import kanayama, kanayama_lyapunov, pose_error
+from neurotrack.kinematic.kanayama import kanayama_commanded, kanayama_lyapunov
 from neurotrack.networks.dynamic import affine_control, affine_learning, affine_rate, affine_weight_lyapunov
 from neurotrack.networks.projection import check_projection, project_gain_rate
-from neurotrack.plants.diffdrive import DiffDrive, pose_rate, wheel_torques
+from neurotrack.plants.diffdrive import DiffDrive, wheel_torques
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
 
@@ -83,13 +83,7 @@ class DNNIndirect(ExcitationFields, Controller):
 
     def commanded(self, q: Array, nu: Array, ref: RefView) -> tuple[Array, Array, Array]:
         """(v_c, v̇_c, e_p): x_r and ẋ_r of the DNN loop, v̇_c exact along q̇ = S(q)ν."""
-
-        def law(q: Array, r: dict[str, Array]) -> tuple[Array, Array]:
-            e_p = pose_error(q, r["pose"])
-            return kanayama(e_p, r["vel"], self.K1, self.K2, self.K3), e_p
-
-        (v_c, e_p), (v_c_dot, _) = ref.rate(law, (q,), (pose_rate(q[2], nu),))
-        return v_c, v_c_dot, e_p
+        return kanayama_commanded(q, nu, ref, self.K1, self.K2, self.K3)
 
     def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: DiffDrive
              ) -> tuple[Array, dict[str, Array], dict[str, Array]]:

@@ -21,9 +21,9 @@ import jax.numpy as jnp
 from neurotrack.controllers.base import Controller
 from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
-from neurotrack.kinematic.kanayama import kanayama, kanayama_lyapunov, pose_error
+from neurotrack.kinematic.kanayama import kanayama_commanded, kanayama_lyapunov
 from neurotrack.networks.mlp import lewis_rates, mlp_forward
-from neurotrack.plants.diffdrive import DiffDrive, pose_rate, wheel_torques
+from neurotrack.plants.diffdrive import DiffDrive, wheel_torques
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
 
@@ -82,13 +82,7 @@ class MLPComputedTorque(Controller):
 
     def commanded(self, q: Array, nu: Array, ref: RefView) -> tuple[Array, Array, Array]:
         """(v_c, v̇_c, e_p): v̇_c is the exact rate along q̇ = S(q)ν and the reference's motion."""
-
-        def law(q: Array, r: dict[str, Array]) -> tuple[Array, Array]:
-            e_p = pose_error(q, r["pose"])
-            return kanayama(e_p, r["vel"], self.K1, self.K2, self.K3), e_p
-
-        (v_c, e_p), (v_c_dot, _) = ref.rate(law, (q,), (pose_rate(q[2], nu),))
-        return v_c, v_c_dot, e_p
+        return kanayama_commanded(q, nu, ref, self.K1, self.K2, self.K3)
 
     def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: DiffDrive
              ) -> tuple[Array, dict[str, Array], dict[str, Array]]:

@@ -6,6 +6,8 @@ import jax
 import jax.numpy as jnp
 
 from neurotrack.plants.base import wrap_angle
+from neurotrack.plants.diffdrive import pose_rate
+from neurotrack.references.base import RefView
 
 Array = jax.Array
 
@@ -27,3 +29,18 @@ def kanayama(e_p: Array, nu_r: Array, K1: Array, K2: Array, K3: Array) -> Array:
 def kanayama_lyapunov(e_p: Array, K2: Array) -> Array:
     """V_kin = ½(e1² + e2²) + (1 − cos e3)/K2, whose rate under ν = v_c is −K1 e1² − (K3/K2) v_r sin² e3."""
     return 0.5 * (e_p[0] ** 2 + e_p[1] ** 2) + (1.0 - jnp.cos(e_p[2])) / K2
+
+
+def kanayama_commanded(q: Array, nu: Array, ref: RefView, K1: Array, K2: Array, K3: Array
+                       ) -> tuple[Array, Array, Array]:
+    """(v_c, v̇_c, e_p) for a unicycle at pose q with body velocities ν.
+
+    v̇_c is exact: forward mode along q̇ = S(q)ν and the reference's own motion (it depends on ν, not ν̇).
+    """
+
+    def law(q: Array, r: dict[str, Array]) -> tuple[Array, Array]:
+        e_p = pose_error(q, r["pose"])
+        return kanayama(e_p, r["vel"], K1, K2, K3), e_p
+
+    (v_c, e_p), (v_c_dot, _) = ref.rate(law, (q,), (pose_rate(q[2], nu),))
+    return v_c, v_c_dot, e_p
