@@ -47,8 +47,18 @@ def test_cli_writes_the_table(tmp_path):
     doc = json.loads((tmp_path / "bench.json").read_text())
     assert {r["engine"].split(" ")[0] for r in doc["single"]} == {"neurotrack", "python"}
     assert [b["N"] for b in doc["batch"]] == [1, 4] and all(b["runs_per_s"] > 0 for b in doc["batch"])
+    assert all(b["perturbed"] == "plant.mass ×U(0.8, 1.2)" for b in doc["batch"])
     assert doc["controller_call"][0]["median_us"] > 0
     assert (tmp_path / "bench_single.csv").exists() and (tmp_path / "bench_batch.csv").exists()
     bad = subprocess.run([sys.executable, "-m", "neurotrack.cli", "bench", "--peers", "matlab"],
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and "unknown peer" in bad.stderr
+
+
+def test_batches_really_perturb_every_plant():
+    from neurotrack.bench.run import BODY_MASS
+    from neurotrack.scenarios import list_scenarios, load_scenario
+
+    for name, _ in list_scenarios():
+        plant = load_scenario(name).loop.plant
+        assert any(hasattr(plant, f) for f in BODY_MASS), name

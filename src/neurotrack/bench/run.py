@@ -9,6 +9,7 @@ plant state and the RMS tracking errors to the stated tolerance. Then batches of
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import time
 from dataclasses import dataclass
@@ -141,23 +142,28 @@ def _numpy_rhs(sc: Scenario) -> Any:
     return m.rhs, m.initial(sc), lambda Z: (Z[:, :5], np.zeros((len(Z), 0)))
 
 
+BODY_MASS = ("mass", "mass_platform", "m1")  # the plant field a batch perturbs (the first one the plant has)
+
+
 def bench_batches(name: str, sizes: tuple[int, ...], t_final: float, seed: int = 0) -> list[dict[str, Any]]:
-    """Runs per second and per robot-step cost for batches of N robots with perturbed mass."""
+    """Runs per second and per robot-step cost for batches of N robots, body mass U(0.8, 1.2)× nominal."""
     rng = np.random.default_rng(seed)
+    base = load_scenario(name, [f"sim.t_final={t_final}", "sim.record_dt=0.1"]).loop
+    field = next((f for f in BODY_MASS if hasattr(base.plant, f)), None)
+    if field is None:
+        raise ValueError(f"{name}: plant '{base.plant.kind}' has none of {BODY_MASS} to perturb")
+    nominal = float(getattr(base.plant, field))
     out = []
     for n in sizes:
-        base = load_scenario(name, [f"sim.t_final={t_final}", "sim.record_dt=0.1"])
-        masses = rng.uniform(0.8, 1.2, n) * float(getattr(base.loop.plant, "mass", 1.0))
-        loops = [base.loop if not hasattr(base.loop.plant, "mass") else
-                 load_scenario(name, [f"sim.t_final={t_final}", "sim.record_dt=0.1", f"plant.mass={m}"]).loop
-                 for m in masses]
+        loops = [dataclasses.replace(base, plant=dataclasses.replace(base.plant, **{field: m * nominal}))
+                 for m in rng.uniform(0.8, 1.2, n)]
         stacked = stack(loops)
         first = simulate_batch(stacked)
         wall = min(simulate_batch(stacked).wall_time_s for _ in range(2 if n <= 1000 else 1))
-        steps = round(t_final / base.loop.sim.dt)
-        out.append({"scenario": name, "N": n, "t_final": t_final, "compile_s": first.compile_time_s, "wall_s": wall,
-                    "runs_per_s": n / wall, "robot_step_us": 1e6 * wall / (n * steps),
-                    "diverged": int(np.sum(first.diverged))})
+        steps = round(t_final / base.sim.dt)
+        out.append({"scenario": name, "N": n, "t_final": t_final, "perturbed": f"plant.{field} ×U(0.8, 1.2)",
+                    "compile_s": first.compile_time_s, "wall_s": wall, "runs_per_s": n / wall,
+                    "robot_step_us": 1e6 * wall / (n * steps), "diverged": int(np.sum(first.diverged))})
     return out
 
 
