@@ -17,19 +17,21 @@ from neurotrack.description import param, system
 from neurotrack.plants.base import Plant
 from neurotrack.plants.friction import viscous_coulomb
 from neurotrack.registry import register
+from neurotrack.sincos import cos_sin
 
 Array = jax.Array
 
 
 def selector(theta: Array) -> Array:
     """S(q): body velocities (v, ω) to pose rates."""
-    c, s = jnp.cos(theta), jnp.sin(theta)
+    c, s = cos_sin(theta)
     return jnp.array([[c, 0.0], [s, 0.0], [0.0, 1.0]])
 
 
 def pose_rate(theta: Array, nu: Array) -> Array:
     """q̇ = S(q) ν written out (a tiny matmul is a separate kernel call on CPU; this fuses)."""
-    return jnp.stack([nu[0] * jnp.cos(theta), nu[0] * jnp.sin(theta), nu[1]])
+    c, s = cos_sin(theta)
+    return jnp.stack([nu[0] * c, nu[0] * s, nu[1]])
 
 
 def wheel_torques(tau_bar: Array, wheel_radius: Array, half_axle: Array) -> Array:
@@ -84,8 +86,8 @@ class DiffDrive(Plant):
                                self.coulomb_eps)
 
     def disturbance(self, t: Array) -> Array:
-        w = self.disturbance_freq * t
-        return jnp.asarray(self.disturbance_amp) * jnp.stack([jnp.sin(w), jnp.cos(w)])
+        c, s = cos_sin(self.disturbance_freq * t)
+        return jnp.asarray(self.disturbance_amp) * jnp.stack([s, c])
 
     def dynamics(self, x: Array, u: Array, t: Array) -> Array:
         nu = x[3:5]

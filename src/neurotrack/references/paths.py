@@ -1,7 +1,8 @@
 """Closed-form planar paths: ``line``, ``circle``, ``lemniscate``, each with exact derivatives.
 
-The sample is the pose q_r = (x_r, y_r, θ_r), the body velocities ν_r = (v_r, ω_r) and the world-frame
-pose rate ξ̇_r = (ẋ_r, ẏ_r, θ̇_r) (``pose_rate``). Position
+The sample is the pose q_r = (x_r, y_r, θ_r), the body velocities ν_r = (v_r, ω_r), the world-frame
+pose rate ξ̇_r = (ẋ_r, ẏ_r, θ̇_r) (``pose_rate``) and the unit heading (cos θ_r, sin θ_r)
+(``heading_cs``: for a tangent heading ṗ/|ṗ|, so a controller needs no trigonometry of θ_r). Position
 derivatives come from forward-mode differentiation of p(t), so every kind is exact by construction.
 Heading: ``tangent`` (unicycle-feasible, wrapped), ``fixed`` (heading0) or ``spin``
 (heading0 + heading_rate·t, continuous: what an omnidirectional robot tracks).
@@ -16,6 +17,7 @@ from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.references.base import Reference
 from neurotrack.registry import register
+from neurotrack.sincos import cos_sin
 
 Array = jax.Array
 
@@ -40,13 +42,18 @@ class PlanarPath(Reference):
         if self.heading == "tangent":
             theta = jnp.arctan2(pd[1], pd[0])
             omega = (pd[0] * pdd[1] - pd[1] * pdd[0]) / jnp.maximum(speed**2, 1e-12)
+            moving = speed > 1e-12  # at rest atan2 gives θ_r = 0: heading (1, 0)
+            unit = pd / jnp.where(moving, speed, 1.0)
+            heading_cs = jnp.stack([jnp.where(moving, unit[0], 1.0), jnp.where(moving, unit[1], 0.0)])
         else:
             rate = self.heading_rate if self.heading == "spin" else 0.0
             theta = self.heading0 + rate * t
             omega = jnp.asarray(rate, dtype=float) + 0.0 * t
+            heading_cs = jnp.stack(cos_sin(theta))
         pose = jnp.stack([p[0], p[1], theta])
         # pose_rate: world-frame ξ̇_r = (ẋ_r, ẏ_r, θ̇_r), what omnidirectional plants need for wheel speeds
-        return {"pose": pose, "vel": jnp.stack([speed, omega]), "pose_rate": jnp.stack([pd[0], pd[1], omega])}
+        return {"pose": pose, "vel": jnp.stack([speed, omega]), "pose_rate": jnp.stack([pd[0], pd[1], omega]),
+                "heading_cs": heading_cs}
 
     def record(self, sample: dict[str, Array]) -> dict[str, Array]:
         pose, vel = sample["pose"], sample["vel"]
@@ -91,7 +98,7 @@ class Circle(PlanarPath):
 
     def position(self, t: Array) -> Array:
         phi = self.phase0 + self.direction * 2.0 * jnp.pi * t / self.period
-        return jnp.asarray(self.center) + self.radius * jnp.stack([jnp.cos(phi), jnp.sin(phi)])
+        return jnp.asarray(self.center) + self.radius * jnp.stack(cos_sin(phi))
 
     def validate(self, where: str) -> None:
         if abs(float(self.direction)) != 1.0:
@@ -112,4 +119,5 @@ class Lemniscate(PlanarPath):
 
     def position(self, t: Array) -> Array:
         phi = 2.0 * jnp.pi * t / self.period
-        return jnp.asarray(self.center) + self.a * jnp.stack([jnp.sin(phi), jnp.sin(phi) * jnp.cos(phi)])
+        c, s = cos_sin(phi)
+        return jnp.asarray(self.center) + self.a * jnp.stack([s, s * c])

@@ -22,6 +22,7 @@ from neurotrack.description import param, system
 from neurotrack.errors import ConfigError
 from neurotrack.references.base import Reference
 from neurotrack.registry import register
+from neurotrack.sincos import cos_sin
 
 Array = jax.Array
 
@@ -58,8 +59,8 @@ class VelocityProfile(Reference):
         i = jnp.clip(jnp.searchsorted(starts, t, side="right") - 1, 0, seg.shape[0] - 1)
         d, v0, v1, w0, w1, turn, k0, k1 = (seg[i, k] for k in range(8))
         tau = jnp.clip(t - starts[i], 0.0, d)
-        blend = 0.5 * (1.0 - jnp.cos(jnp.pi * tau / d))
-        bump = (turn / d) * (1.0 - jnp.cos(2.0 * jnp.pi * tau / d))
+        blend = 0.5 * (1.0 - cos_sin(jnp.pi * tau / d)[0])
+        bump = (turn / d) * (1.0 - cos_sin(2.0 * jnp.pi * tau / d)[0])
         v = v0 + (v1 - v0) * blend
         return jnp.stack([v, w0 + (w1 - w0) * blend + bump + (k0 + (k1 - k0) * blend) * v])
 
@@ -68,7 +69,8 @@ class VelocityProfile(Reference):
 
     def derivative(self, z: Array, t: Array) -> Array:
         v, w = self.velocity(t)
-        return jnp.stack([v * jnp.cos(z[2]), v * jnp.sin(z[2]), w])
+        c, s = cos_sin(z[2])
+        return jnp.stack([v * c, v * s, w])
 
     def sample(self, z: Array, t: Array) -> dict[str, Array]:
         return {"pose": z, "vel": self.velocity(t), "pose_rate": self.derivative(z, t)}
