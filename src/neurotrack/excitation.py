@@ -19,6 +19,7 @@ import jax
 import jax.numpy as jnp
 
 from neurotrack.description import option, param
+from neurotrack.sincos import cos_sin
 
 Array = jax.Array
 
@@ -35,13 +36,13 @@ def excitation_signal(t: Array, n: int, kind: str, amplitude: Array, offset: Arr
         phase = 2.0 * jnp.pi * jax.random.uniform(k_phase, (n,))
         tau = jnp.minimum(t, sweep_time)  # hold f_max after the sweep, phase-continuous
         arg = f_min * tau + 0.5 * (f_max - f_min) * tau**2 / sweep_time + f_max * (t - tau)
-        return off + amp * jnp.sin(2.0 * jnp.pi * arg + phase)
+        return off + amp * cos_sin(2.0 * jnp.pi * arg + phase)[1]
     phase = 2.0 * jnp.pi * jax.random.uniform(k_phase, (n, n_sines))
     grid = jnp.linspace(0.0, 1.0, n_sines)
     jitter = jax.random.uniform(k_freq, (n, n_sines), minval=-0.5, maxval=0.5) / max(n_sines - 1, 1)
     log_f = jnp.log(f_min) + jnp.clip(grid + jitter, 0.0, 1.0) * (jnp.log(f_max) - jnp.log(f_min))
     freq = jnp.exp(log_f)
-    return off + amp * jnp.sum(jnp.sin(2.0 * jnp.pi * freq * t + phase), axis=1) / jnp.sqrt(n_sines)
+    return off + amp * jnp.sum(cos_sin(2.0 * jnp.pi * freq * t + phase)[1], axis=1) / jnp.sqrt(n_sines)
 
 
 @dataclasses.dataclass(frozen=True, eq=False)

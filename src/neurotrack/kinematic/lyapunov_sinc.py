@@ -12,6 +12,7 @@ import jax
 import jax.numpy as jnp
 
 from neurotrack.kinematic.kanayama import pose_error
+from neurotrack.sincos import cos_sin
 
 Array = jax.Array
 
@@ -32,14 +33,14 @@ def sinc(x: Array) -> Array:
     x2 = xs * xs
     series = 1.0 + x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 / 362880.0)))
     xl = jnp.where(small, 1.0, x)
-    return jnp.where(small, series, jnp.sin(xl) / xl)
+    return jnp.where(small, series, cos_sin(xl)[1] / xl)
 
 
 def sinc_law(e_p: Array, nu_r: Array, k1: Array, k3: Array) -> Array:
     """(v_c, ω_c) of eq. (8); bounded as e3 → 0 because sin(e3)/e3 → 1."""
     e1, e2, e3 = e_p
     v_r, w_r = nu_r
-    return jnp.stack([v_r * jnp.cos(e3) + k1 * e1, w_r + k3 * e3 + v_r * e2 * sinc(e3)])
+    return jnp.stack([v_r * cos_sin(e3)[0] + k1 * e1, w_r + k3 * e3 + v_r * e2 * sinc(e3)])
 
 
 def wheel_speeds(nu: Array, r: Array, b: Array) -> Array:

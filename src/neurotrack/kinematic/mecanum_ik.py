@@ -17,6 +17,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from neurotrack.sincos import cos_sin
 from neurotrack.smallmat import inv3, mm, solve3
 
 Array = jax.Array
@@ -24,7 +25,7 @@ Array = jax.Array
 
 def rotation(theta: Array) -> Array:
     """R(θ): the planar rotation acting on (x, y), identity on θ."""
-    c, s = jnp.cos(theta), jnp.sin(theta)
+    c, s = cos_sin(theta)
     return jnp.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 

@@ -22,6 +22,7 @@ from neurotrack.description import param, system
 from neurotrack.plants.base import Plant
 from neurotrack.plants.diffdrive import pose_rate
 from neurotrack.registry import register
+from neurotrack.sincos import cos_sin
 
 Array = jax.Array
 
@@ -95,8 +96,8 @@ class DiffDriveWheels(Plant):
         return jnp.concatenate([jnp.asarray(self.pose0, float), jnp.asarray(self.w0, float)])
 
     def disturbance(self, t: Array) -> Array:
-        ft = self.disturbance_freq * t
-        return jnp.asarray(self.disturbance_amp) * jnp.stack([jnp.sin(ft), jnp.cos(ft)])
+        c, s = cos_sin(self.disturbance_freq * t)
+        return jnp.asarray(self.disturbance_amp) * jnp.stack([s, c])
 
     def wheel_acceleration(self, w: Array, tau: Array, t: Array) -> Array:
         """ẇ = M⁻¹(τ + d(t) − C(θ̇) w), with the 2×2 inverse in closed form."""

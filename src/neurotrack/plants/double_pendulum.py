@@ -21,6 +21,7 @@ import jax.numpy as jnp
 from neurotrack.description import param, system
 from neurotrack.plants.base import Plant
 from neurotrack.registry import register
+from neurotrack.sincos import cos_sin
 
 Array = jax.Array
 
@@ -57,21 +58,22 @@ class DoublePendulum(Plant):
 
     def mass_matrix(self, q: Array) -> Array:
         """M(q), symmetric positive definite."""
-        c = jnp.cos(q[0] - q[1])
+        c = cos_sin(q[0] - q[1])[0]
         m12 = self.m2 * self.l1 * self.l2 * c
         return jnp.array([[(self.m1 + self.m2) * self.l1**2, m12], [m12, self.m2 * self.l2**2]])
 
     def bias_forces(self, q: Array, dq: Array) -> Array:
         """c(q, q̇) + G(q): the centripetal and gravity terms of the equations above (times l_i)."""
-        s = jnp.sin(q[0] - q[1])
+        s = cos_sin(q[0] - q[1])[1]
+        s12 = cos_sin(q)[1]
         l12 = self.m2 * self.l1 * self.l2
         centripetal = jnp.stack([l12 * dq[1] ** 2 * s, -l12 * dq[0] ** 2 * s])
-        gravity = self.g * jnp.stack([(self.m1 + self.m2) * self.l1 * jnp.sin(q[0]), self.m2 * self.l2 * jnp.sin(q[1])])
+        gravity = self.g * jnp.stack([(self.m1 + self.m2) * self.l1 * s12[0], self.m2 * self.l2 * s12[1]])
         return centripetal + gravity
 
     def disturbance(self, t: Array) -> Array:
-        return jnp.asarray(self.disturbance_amp) * jnp.sin(
-            jnp.asarray(self.disturbance_freq) * t + jnp.asarray(self.disturbance_phase))
+        return jnp.asarray(self.disturbance_amp) * cos_sin(
+            jnp.asarray(self.disturbance_freq) * t + jnp.asarray(self.disturbance_phase))[1]
 
     def dynamics(self, x: Array, u: Array, t: Array) -> Array:
         q, dq = x[:2], x[2:]
@@ -83,7 +85,8 @@ class DoublePendulum(Plant):
         """½ q̇ᵀ M(q) q̇ − (m1+m2) g l1 cos θ1 − m2 g l2 cos θ2: conserved when τ = b = d = 0."""
         q, dq = x[:2], x[2:]
         kinetic = 0.5 * dq @ (self.mass_matrix(q) @ dq)
-        potential = -self.g * ((self.m1 + self.m2) * self.l1 * jnp.cos(q[0]) + self.m2 * self.l2 * jnp.cos(q[1]))
+        c12 = cos_sin(q)[0]
+        potential = -self.g * ((self.m1 + self.m2) * self.l1 * c12[0] + self.m2 * self.l2 * c12[1])
         return kinetic + potential
 
     def tracking_errors(self, x: Array, ref: dict[str, Array]) -> dict[str, Array]:

@@ -40,6 +40,7 @@ from neurotrack.kinematic.mecanum_ik import jacobian, rotation
 from neurotrack.plants.base import Plant
 from neurotrack.plants.friction import viscous_coulomb
 from neurotrack.registry import register
+from neurotrack.sincos import cos_sin
 from neurotrack.smallmat import mm, solve3
 
 Array = jax.Array
@@ -165,8 +166,8 @@ class Mecanum(Plant):
         R = rotation(x[2])
         wheels = mm(R, mm(self.jacobian().T, self.wheel_friction(self.wheel_rates(x))))
         body = mm(R, jnp.asarray(self.body_viscous) * mm(R.T, x[3:6]))
-        w = self.disturbance_freq * t
-        ext = jnp.asarray(self.disturbance_amp) * jnp.stack([jnp.sin(w), jnp.cos(w), jnp.sin(w)])
+        c, s = cos_sin(self.disturbance_freq * t)
+        ext = jnp.asarray(self.disturbance_amp) * jnp.stack([s, c, s])
         return wheels + body + ext
 
     def armature_current(self, u: Array, phi_dot: Array) -> Array:

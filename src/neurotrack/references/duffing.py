@@ -16,6 +16,7 @@ import jax.numpy as jnp
 from neurotrack.description import param, system
 from neurotrack.references.base import Reference
 from neurotrack.registry import register
+from neurotrack.sincos import cos_sin
 
 Array = jax.Array
 
@@ -41,7 +42,7 @@ class Duffing(Reference):
     def acceleration(self, z: Array, t: Array) -> Array:
         """ẍ_D from the ODE."""
         x, v = z[0], z[1]
-        return -self.delta * v + self.alpha * x - self.beta * x**3 + self.gamma * jnp.cos(self.omega * t)
+        return -self.delta * v + self.alpha * x - self.beta * x**3 + self.gamma * cos_sin(self.omega * t)[0]
 
     def derivative(self, z: Array, t: Array) -> Array:
         return jnp.stack([z[1], self.acceleration(z, t)])

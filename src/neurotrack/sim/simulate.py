@@ -30,15 +30,15 @@ def _finite(tree: Any) -> Array:
     return jnp.all(jnp.stack(leaves)) if leaves else jnp.asarray(True)
 
 
-def _continuous_step(loop: ClosedLoop, s: State, t: Array) -> tuple[State, dict[str, Array]]:
+def _continuous_step(loop: ClosedLoop, s: State, t: Array, stage_loop: bool) -> tuple[State, dict[str, Array]]:
     dt = loop.sim.dt
     k1, u, signals = loop.derivative(s, t)
     rec = loop.record(s, t, u, signals, k1)
-    s_next = rk4_step(lambda x, tt: loop.derivative(x, tt)[0], s, t, dt, k1=k1)
+    s_next = rk4_step(lambda x, tt: loop.derivative(x, tt)[0], s, t, dt, k1=k1, stage_loop=stage_loop)
     return s_next, rec
 
 
-def _sampled_step(loop: ClosedLoop, s: State, k: Array) -> tuple[State, dict[str, Array]]:
+def _sampled_step(loop: ClosedLoop, s: State, k: Array, stage_loop: bool) -> tuple[State, dict[str, Array]]:
     sim = loop.sim
     t = k * sim.sample_time
     key = jax.random.fold_in(jax.random.PRNGKey(sim.noise_seed), k)
@@ -53,22 +53,22 @@ def _sampled_step(loop: ClosedLoop, s: State, k: Array) -> tuple[State, dict[str
 
     def sub(i: Array, x: State) -> State:
         v = jnp.where(i < delay, s["hold"], u)
-        return rk4_step(lambda xx, tt: held(xx, tt, v), x, t + i * sim.dt, sim.dt)
+        return rk4_step(lambda xx, tt: held(xx, tt, v), x, t + i * sim.dt, sim.dt, stage_loop=stage_loop)
 
     moved = jax.lax.fori_loop(0, sim.substeps, sub, {"plant": s["plant"], "ref": s["ref"]})
     ctrl = loop.controller.update(s["ctrl"], cdot, sim.sample_time)
     return {"plant": moved["plant"], "ctrl": ctrl, "ref": moved["ref"], "hold": u}, rec
 
 
-def _step(loop: ClosedLoop, s: State, k: Array) -> tuple[State, dict[str, Array]]:
+def _step(loop: ClosedLoop, s: State, k: Array, stage_loop: bool) -> tuple[State, dict[str, Array]]:
     """Advance one engine step (one dt, or one controller period), from step index ``k``."""
     if loop.sim.mode == "sampled":
-        return _sampled_step(loop, s, k)
-    return _continuous_step(loop, s, k * loop.sim.dt)
+        return _sampled_step(loop, s, k, stage_loop)
+    return _continuous_step(loop, s, k * loop.sim.dt, stage_loop)
 
 
-def run_loop(loop: ClosedLoop, s0: State | None = None) -> dict[str, Any]:
-    """The whole run as one traceable function (jit / vmap it)."""
+def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False) -> dict[str, Any]:
+    """The whole run as one traceable function (jit / vmap it); ``stage_loop``: see ``rk4_step``."""
     sim = loop.sim
     m, h = sim.steps_per_record, sim.base_dt  # steps per record, seconds per step
     s0 = loop.initial_state() if s0 is None else s0
@@ -76,8 +76,8 @@ def run_loop(loop: ClosedLoop, s0: State | None = None) -> dict[str, Any]:
     def chunk(carry: tuple, j: Array) -> tuple[tuple, dict[str, Array]]:
         s, bad, j_bad = carry
         k0 = j * m
-        s1, rec = _step(loop, s, k0)
-        s1 = jax.lax.fori_loop(1, m, lambda i, x: _step(loop, x, k0 + i)[0], s1)
+        s1, rec = _step(loop, s, k0, stage_loop)
+        s1 = jax.lax.fori_loop(1, m, lambda i, x: _step(loop, x, k0 + i, stage_loop)[0], s1)
         now_bad = ~_finite(s1) | (jnp.max(jnp.abs(s1["plant"])) > loop.sim.divergence_limit)
         newly = now_bad & ~bad
         s_keep = jax.tree_util.tree_map(lambda a, b: jnp.where(bad | now_bad, a, b), s, s1)
@@ -185,8 +185,9 @@ def simulate(loop: ClosedLoop) -> RawRun:
 
 
 def _batched_run(loops: ClosedLoop, s0: State) -> dict[str, Any]:
-    """Runs laid out (blocks, block, ...): blocks one after another, the runs of a block vmapped."""
-    return jax.lax.map(lambda a: jax.vmap(run_loop)(*a), (loops, s0))
+    """Runs laid out (blocks, block, ...): blocks one after another, the runs of a block vmapped.
+    RK4 stages as a loop: as fast as unrolled in a batch, and compiled in half the time."""
+    return jax.lax.map(lambda a: jax.vmap(lambda lp, x: run_loop(lp, x, stage_loop=True))(*a), (loops, s0))
 
 
 def stack(loops: list[ClosedLoop]) -> ClosedLoop:
