@@ -65,3 +65,18 @@ def test_velocity_profile_segments_and_u_turn():
     np.testing.assert_allclose(float(path[:, 0].max()), 12.75, atol=0.02)
     w = jax.vmap(ref.velocity)(jnp.arange(0.0, 50.0, 1e-3))[:, 1]
     assert float(jnp.max(jnp.abs(jnp.diff(w)))) < 1e-3             # ω_r is continuous
+
+
+@pytest.mark.parametrize("ref", [*PATHS, Line(heading="fixed", heading0=2.5)], ids=lambda r: f"{r.kind}-{r.heading}")
+def test_unit_heading_is_cos_sin_of_the_heading(ref):
+    z = ref.initial_state()
+    for t in (0.0, 1.1, 6.4):
+        s = ref.sample(z, jnp.asarray(t))
+        th = float(s["pose"][2])
+        np.testing.assert_allclose(s["heading_cs"], [np.cos(th), np.sin(th)], atol=1e-15)
+
+
+def test_unit_heading_of_a_reference_at_rest_is_that_of_theta_zero():
+    s = Line(velocity=(0.0, 0.0), heading="tangent").sample(jnp.zeros(0), jnp.asarray(1.0))
+    assert float(s["pose"][2]) == 0.0
+    np.testing.assert_array_equal(s["heading_cs"], [1.0, 0.0])
