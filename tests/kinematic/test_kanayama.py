@@ -31,12 +31,12 @@ def test_identity_form_equals_the_e3_form_and_its_rate(ref):
         c3, s3 = np.cos(float(e_ref[2])), np.sin(float(e_ref[2]))
         np.testing.assert_allclose(v_c, kanayama(e_ref, sample["vel"], *GAINS, (c3, s3)), atol=1e-13)
 
-        def along(h):  # v_c along q̇ = S(q)ν and the reference's motion, by central differences
+        def along(h, q=q, nu=nu, t=t):  # v_c along q̇ = S(q)ν and the reference's motion
             qh = q + h * pose_rate(q[2], nu)
             zh = z + h * ref.derivative(z, t)
             return kanayama_commanded(qh, nu, RefView(ref, zh, t + h), *GAINS)[0]
 
-        h = 1e-6
+        h = 1e-6  # central differences
         np.testing.assert_allclose(v_c_dot, (along(h) - along(-h)) / (2 * h), rtol=1e-6, atol=1e-7)
 
 

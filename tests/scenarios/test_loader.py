@@ -73,3 +73,39 @@ def test_resolved_toml_loads_back(tmp_path):
     again = load_scenario(str(path))
     assert float(again.loop.plant.mass) == 11.0 and again.name == sc.name
     assert apply_overrides({"plant": {"kind": "diffdrive"}}, [])["plant"] == {"kind": "diffdrive"}
+
+
+def test_references_give_exactly_their_declared_sample_keys():
+    import jax.numpy as jnp
+
+    from neurotrack.registry import kinds, lookup
+
+    for kind in kinds("reference"):
+        ref = lookup("reference", kind)()
+        assert set(ref.sample(ref.initial_state(), jnp.asarray(0.7))) == set(ref.sample_keys), kind
+
+
+def test_plants_track_with_only_their_declared_reference_keys():
+    import jax.numpy as jnp
+
+    from neurotrack.registry import kinds, lookup
+
+    refs = [lookup("reference", k)() for k in kinds("reference")]
+    for kind in kinds("plant"):
+        plant = lookup("plant", kind)()
+        fits = [r for r in refs if set(plant.reference_keys) <= set(r.sample_keys)]
+        assert fits, kind
+        sample = fits[0].sample(fits[0].initial_state(), jnp.asarray(0.7))
+        errors = plant.tracking_errors(plant.initial_state(), {k: sample[k] for k in plant.reference_keys})
+        assert list(errors) == list(plant.tracked_names), kind
+
+
+@pytest.mark.parametrize("scenario, override, message", [
+    ("wmr-mlp-computed-torque", "reference.kind=duffing",
+     "'duffing' does not fit plant 'diffdrive', which reads its pose"),
+    ("pendulum-rnn-pi", "reference.kind=circle",
+     "'circle' does not fit plant 'double-pendulum', which reads its q, dq"),
+])
+def test_a_reference_that_does_not_fit_is_a_clear_error(scenario, override, message):
+    with pytest.raises(ConfigError, match=message):
+        load_scenario(scenario, [override])

@@ -29,6 +29,7 @@ class Controller:
 
     kind: str = ""
     plant_kinds: tuple[str, ...] = ()  # plants whose measurements and inputs this controller fits
+    reference_keys: tuple[str, ...] = ()  # what it reads of the reference's sample
 
     def initial_state(self, plant: Plant) -> State:
         raise NotImplementedError

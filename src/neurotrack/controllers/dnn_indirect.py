@@ -73,6 +73,7 @@ class DNNIndirect(ExcitationFields, Controller):
     ideal_wg: Array = param((), key="lyapunov.ideal_wg", doc="w_g* if known")
 
     plant_kinds = ("diffdrive",)
+    reference_keys = ("pose", "vel")
 
     def validate(self, where: str) -> None:
         check_projection(self.wg0, self.w_min, self.w_max, self.barrier_rate, where)

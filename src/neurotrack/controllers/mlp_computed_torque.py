@@ -57,6 +57,7 @@ class MLPComputedTorque(Controller):
     lyapunov_terms: str = option("full", key="lyapunov.terms", choices=("full", "velocity"))
 
     plant_kinds = ("diffdrive",)
+    reference_keys = ("pose", "vel")
     n_in = 6
 
     def validate(self, where: str) -> None:

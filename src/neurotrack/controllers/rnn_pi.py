@@ -69,6 +69,7 @@ class RNNPI(Controller):
     ideal_W: Array = param((), key="lyapunov.ideal_W", doc="W* if known: adds ½‖W* − Ŵ‖²/η to V")
 
     plant_kinds = ("double-pendulum",)
+    reference_keys = ("q", "dq", "ddq")
 
     def validate(self, where: str) -> None:
         want = () if self.form == "scalar" else (N, N)

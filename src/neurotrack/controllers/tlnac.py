@@ -123,6 +123,7 @@ class TLNAC(Controller):
     ideal_V: Array = param((), key="lyapunov.ideal_V", doc="ideal V (inputs × hidden), if known (tests)")
 
     plant_kinds = ("mecanum",)
+    reference_keys = ("pose",)
 
     def validate(self, where: str) -> None:
         if self.n_hidden < 1:

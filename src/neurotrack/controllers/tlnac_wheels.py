@@ -69,6 +69,7 @@ class TLNACWheels(Controller):
     dt: float = param(0.1, key="firmware.dt", check="positive", doc="period hard-coded in the firmware's updates, s")
 
     plant_kinds = ("mecanum",)
+    reference_keys = ("pose",)
 
     def validate(self, where: str) -> None:
         if self.V0.shape[1] != self.n_hidden:

@@ -79,6 +79,7 @@ class TorqueRBF(Controller):
     lyapunov_terms: str = option("full", key="lyapunov.terms", choices=("full", "velocity"))
 
     plant_kinds = ("diffdrive-wheels",)
+    reference_keys = ("pose", "vel")
 
     def validate(self, where: str) -> None:
         n = self.n_nodes

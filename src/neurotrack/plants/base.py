@@ -18,6 +18,7 @@ class Plant:
     state_names: tuple[str, ...] = ()
     input_names: tuple[str, ...] = ()
     tracked_names: tuple[str, ...] = ()  # keys of tracking_errors, in order
+    reference_keys: tuple[str, ...] = ()  # what tracking_errors reads of the reference's sample
 
     def initial_state(self) -> Array:
         raise NotImplementedError

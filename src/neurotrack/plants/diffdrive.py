@@ -74,6 +74,7 @@ class DiffDrive(Plant):
     state_names = ("x", "y", "theta", "v", "omega")
     input_names = ("tau_r", "tau_l")
     tracked_names = ("x", "y", "theta")
+    reference_keys = ("pose",)
 
     def initial_state(self) -> Array:
         return jnp.concatenate([jnp.asarray(self.pose0, float), jnp.asarray(self.nu0, float)])

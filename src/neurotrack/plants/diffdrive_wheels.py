@@ -83,6 +83,7 @@ class DiffDriveWheels(Plant):
     state_names = ("x", "y", "theta", "w_right", "w_left")
     input_names = ("tau_r", "tau_l")
     tracked_names = ("x", "y", "theta")
+    reference_keys = ("pose",)
 
     def parameters(self) -> Array:
         """The true p of eq. (4): a diagnostic, and the truth p̂(0) is a fraction of."""

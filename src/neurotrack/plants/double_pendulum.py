@@ -52,6 +52,7 @@ class DoublePendulum(Plant):
     state_names = ("q1", "q2", "dq1", "dq2")
     input_names = ("tau1", "tau2")
     tracked_names = ("q1", "q2", "dq1", "dq2")
+    reference_keys = ("q", "dq")
 
     def initial_state(self) -> Array:
         return jnp.concatenate([jnp.asarray(self.q0, float), jnp.asarray(self.dq0, float)])

@@ -115,6 +115,7 @@ class Mecanum(Plant):
 
     state_names = ("x", "y", "theta", "xdot", "ydot", "thetadot")
     input_names = ("u1", "u2", "u3", "u4")
+    reference_keys = ("pose", "pose_rate")  # the wheel-rate errors need ξ̇_r
 
     @property
     def tracked_names(self) -> tuple[str, ...]:  # type: ignore[override]

@@ -20,6 +20,7 @@ class Reference:
     """Base class. Subclasses are ``@system`` dataclasses registered as ``reference`` kinds."""
 
     kind: str = ""
+    sample_keys: tuple[str, ...] = ()  # the keys of ``sample``, checked against what plant and controller read
 
     def initial_state(self) -> Array:
         return jnp.zeros(0)

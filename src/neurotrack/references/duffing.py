@@ -26,6 +26,8 @@ Array = jax.Array
 class Duffing(Reference):
     """Duffing oscillator mapped onto the joints of a two-link mechanism."""
 
+    sample_keys = ("q", "dq", "ddq")
+
     alpha: float = param(1.0, doc="linear stiffness α (enters as −α x: a double well for α > 0)")
     beta: float = param(1.0, doc="cubic stiffness β")
     delta: float = param(0.0, check="nonneg", doc="damping δ (the paper: none)")

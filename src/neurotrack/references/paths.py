@@ -25,6 +25,8 @@ Array = jax.Array
 class PlanarPath(Reference):
     """Shared pose/velocity logic; subclasses define ``position(t)`` and the heading fields."""
 
+    sample_keys = ("pose", "vel", "pose_rate", "heading_cs")
+
     def position(self, t: Array) -> Array:
         raise NotImplementedError
 

@@ -44,6 +44,8 @@ _HOANG = (
 class VelocityProfile(Reference):
     """Unicycle reference q̇_r = S(θ_r)(v_r(t), ω_r(t)) from ``pose0``."""
 
+    sample_keys = ("pose", "vel", "pose_rate")
+
     segments: Array = param(_HOANG, shape=(-1, 8), doc="rows [duration, v0, v1, w0, w1, turn, k0, k1]")
     pose0: Array = param((0.0, 0.0, 0.0), shape=(3,), doc="initial reference pose (x, y, θ)")
 

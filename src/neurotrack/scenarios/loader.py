@@ -142,6 +142,7 @@ def build_scenario(doc: dict[str, Any], source: str = "scenario") -> Scenario:
     if ctrl.plant_kinds and plant.kind not in ctrl.plant_kinds:
         raise ConfigError(f"controller.kind: '{ctrl.kind}' does not fit plant '{plant.kind}' "
                           f"(it fits: {', '.join(ctrl.plant_kinds)})")
+    _check_reference_fits(parts["reference"], plant, ctrl)
     loop = ClosedLoop(**parts)
     table = {sec: to_table(parts[sec]) for sec in SECTIONS}
     notes = doc.get("notes", {})
@@ -152,6 +153,15 @@ def build_scenario(doc: dict[str, Any], source: str = "scenario") -> Scenario:
         raise ConfigError(f"{source}: 'variants' must be a list of tables with a 'label'")
     return Scenario(name=str(doc.get("name", source)), description=str(doc.get("description", "")).strip(),
                     notes=notes, variants=variants, table=table, loop=loop)
+
+
+def _check_reference_fits(ref: Any, plant: Any, ctrl: Any) -> None:
+    """The reference gives what the plant's tracking errors and the controller read of it."""
+    for who, part in (("plant", plant), ("controller", ctrl)):
+        missing = [k for k in part.reference_keys if k not in ref.sample_keys]
+        if missing:
+            raise ConfigError(f"reference.kind: '{ref.kind}' does not fit {who} '{part.kind}', which reads its "
+                              f"{', '.join(missing)} (it gives: {', '.join(ref.sample_keys) or 'nothing'})")
 
 
 def load_scenario(name: str, overrides: list[str] | None = None) -> Scenario:
