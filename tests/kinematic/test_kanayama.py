@@ -43,6 +43,11 @@ def test_identity_form_equals_the_e3_form_and_its_rate(ref):
 def test_rate_is_differentiable_again():
     ref = Circle(radius=1.5, period=12.0)
     q, nu = jnp.asarray([0.3, -0.2, 1.0]), jnp.asarray([0.4, 0.1])
-    g = jax.grad(lambda th: kanayama_commanded(q.at[2].set(th), nu, RefView(ref, ref.initial_state(),
-                                                                              jnp.asarray(2.0)), *GAINS)[1][1])
-    assert np.isfinite(float(g(1.0)))
+
+    def omega_c_dot(th):
+        return kanayama_commanded(q.at[2].set(th), nu, RefView(ref, ref.initial_state(), jnp.asarray(2.0)),
+                                  *GAINS)[1][1]
+
+    h = 1e-6  # reverse mode through the forward-mode rate, against central differences
+    fd = (omega_c_dot(1.0 + h) - omega_c_dot(1.0 - h)) / (2 * h)
+    np.testing.assert_allclose(jax.grad(omega_c_dot)(1.0), fd, rtol=1e-6, atol=1e-8)

@@ -1,5 +1,7 @@
 """Mecanum plant (002 eq. 3): M constant diagonal, C skew, energy balance along an open-loop run."""
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -7,7 +9,7 @@ import pytest
 
 from neurotrack.description import build
 from neurotrack.errors import ConfigError
-from neurotrack.plants.mecanum import Mecanum, fast_decay_current
+from neurotrack.plants.mecanum import POSE_NAMES, Mecanum, fast_decay_current
 from neurotrack.sim.integrate import rk4_step
 
 
@@ -82,8 +84,16 @@ def test_saturation_at_supply(plant):
 
 
 def test_wheel_errors_need_pose_rate(plant):
-    with pytest.raises(ConfigError, match="pose_rate"):
-        plant.tracking_errors(plant.initial_state(), {"pose": jnp.zeros(3)})
+    from neurotrack.scenarios.loader import _check_reference_fits
+
+    class PoseOnly:  # a reference that gives a pose and nothing else
+        kind, sample_keys = "pose-only", ("pose",)
+
+    with pytest.raises(ConfigError, match="which reads its pose_rate"):
+        _check_reference_fits(PoseOnly(), plant, plant)
+    no_wheels = dataclasses.replace(plant, wheel_errors=False)
+    _check_reference_fits(PoseOnly(), no_wheels, no_wheels)
+    assert set(no_wheels.tracking_errors(no_wheels.initial_state(), {"pose": jnp.zeros(3)})) == set(POSE_NAMES)
     e = plant.tracking_errors(plant.initial_state(), {"pose": jnp.array([0.0, 1.0, -20.0]),
                                                       "pose_rate": jnp.zeros(3)})
     assert float(e["theta"]) == -20.0  # not wrapped

@@ -18,7 +18,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from neurotrack.controllers.base import Controller
+from neurotrack.controllers.base import Controller, weighted_sq
 from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.kinematic.kanayama import kanayama_commanded, kanayama_lyapunov
@@ -115,8 +115,7 @@ class MLPComputedTorque(Controller):
         if self.lyapunov_terms == "full":
             V = V + kanayama_lyapunov(e_p, self.K2)
         if jnp.size(self.ideal_W):
-            V = V + 0.5 * jnp.sum((jnp.reshape(self.ideal_W, c["W"].shape) - c["W"]) ** 2) / self.F
+            V = V + 0.5 * weighted_sq(jnp.reshape(self.ideal_W, c["W"].shape) - c["W"], jnp.asarray(self.F))
         if jnp.size(self.ideal_V):
-            Vt = jnp.sum((jnp.reshape(self.ideal_V, c["V"].shape) - c["V"]) ** 2)
-            V = V + jnp.where(self.G > 0, 0.5 * Vt / jnp.where(self.G > 0, self.G, 1.0), 0.0)
+            V = V + 0.5 * weighted_sq(jnp.reshape(self.ideal_V, c["V"].shape) - c["V"], jnp.asarray(self.G))
         return V

@@ -27,7 +27,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from neurotrack.controllers.base import Controller
+from neurotrack.controllers.base import Controller, weighted_sq
 from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.kinematic.mecanum_ik import rotation, transpose_pinv
@@ -184,11 +184,11 @@ class TLNAC(Controller):
 
     def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Mecanum) -> Array:
         e, _, r, _ = self.errors(y, ref)
-        U = 0.5 * mm(r, mm(plant.mass_matrix(), r)) + self.Kp * jnp.sum(e * e)                            # eq. (12)
+        U = 0.5 * mm(r, mm(plant.mass_matrix(), r)) + self.Kp * jnp.sum(e * e)  # eq. (12)
         if jnp.size(self.ideal_W):
             Wt = jnp.reshape(jnp.asarray(self.ideal_W, float), c["W"].shape) - c["W"]
-            U = U + 0.5 * jnp.sum(Wt**2) / jnp.where(self.Gamma_W > 0, self.Gamma_W, 1.0)
+            U = U + 0.5 * weighted_sq(Wt, jnp.asarray(self.Gamma_W))
         if jnp.size(self.ideal_V) and self.learn_V:
             Vt = jnp.reshape(jnp.asarray(self.ideal_V, float), c["V"].shape) - c["V"]
-            U = U + 0.5 * jnp.sum(Vt**2) / jnp.where(self.Gamma_V > 0, self.Gamma_V, 1.0)
+            U = U + 0.5 * weighted_sq(Vt, jnp.asarray(self.Gamma_V))
         return U

@@ -35,7 +35,6 @@ import jax
 import jax.numpy as jnp
 
 from neurotrack.description import option, param, system
-from neurotrack.errors import ConfigError
 from neurotrack.kinematic.mecanum_ik import jacobian, rotation
 from neurotrack.plants.base import Plant
 from neurotrack.plants.friction import viscous_coulomb
@@ -115,11 +114,14 @@ class Mecanum(Plant):
 
     state_names = ("x", "y", "theta", "xdot", "ydot", "thetadot")
     input_names = ("u1", "u2", "u3", "u4")
-    reference_keys = ("pose", "pose_rate")  # the wheel-rate errors need ξ̇_r
 
     @property
     def tracked_names(self) -> tuple[str, ...]:  # type: ignore[override]
         return POSE_NAMES + (WHEEL_NAMES if self.wheel_errors else ())
+
+    @property
+    def reference_keys(self) -> tuple[str, ...]:  # type: ignore[override]
+        return ("pose", "pose_rate") if self.wheel_errors else ("pose",)  # wheel-rate errors need ξ̇_r
 
     # --- the matrices of eq. (3) -------------------------------------------------------------------
     def jacobian(self) -> Array:
@@ -219,10 +221,7 @@ class Mecanum(Plant):
     def tracking_errors(self, x: Array, ref: dict[str, Array]) -> dict[str, Array]:
         e = ref["pose"] - x[:3]  # θ unwrapped on purpose: the reference spins
         out = {n: e[i] for i, n in enumerate(POSE_NAMES)}
-        if self.wheel_errors:
-            if "pose_rate" not in ref:
-                raise ConfigError("plant.wheel_errors: the reference gives no pose_rate (world-frame ξ̇_d); "
-                                  "use a planar path or set plant.wheel_errors = false")
+        if self.wheel_errors:  # a reference without pose_rate is refused when the scenario is built
             e_w = mm(self.jacobian(), mm(rotation(ref["pose"][2]).T, ref["pose_rate"])) - self.wheel_rates(x)
             out.update({n: e_w[i] for i, n in enumerate(WHEEL_NAMES)})
         return out

@@ -45,8 +45,7 @@ class PlanarPath(Reference):
             theta = jnp.arctan2(pd[1], pd[0])
             omega = (pd[0] * pdd[1] - pd[1] * pdd[0]) / jnp.maximum(speed**2, 1e-12)
             moving = speed > 1e-12  # at rest atan2 gives θ_r = 0: heading (1, 0)
-            unit = pd / jnp.where(moving, speed, 1.0)
-            heading_cs = jnp.stack([jnp.where(moving, unit[0], 1.0), jnp.where(moving, unit[1], 0.0)])
+            heading_cs = jnp.where(moving, pd / jnp.where(moving, speed, 1.0), jnp.asarray([1.0, 0.0]))
         else:
             rate = self.heading_rate if self.heading == "spin" else 0.0
             theta = self.heading0 + rate * t

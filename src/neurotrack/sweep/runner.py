@@ -167,6 +167,6 @@ def _figures(plan: SweepPlan, rows: pd.DataFrame, summary: dict[str, Any], out: 
         s = worst["sample"]
         result = kept[s] if s in kept else replay_result(plan, s)
         files += result.save(out / "worst", plots=False)
-        label = f"{result.scenario} · sample {worst['sample']}"  # titles the figures
+        label = f"{result.scenario} · sample {s}"  # titles the figures
         files += dataclasses.replace(result, scenario=label).plot(out / "worst")
     return files
