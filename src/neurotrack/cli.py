@@ -39,7 +39,7 @@ def run(name: str, set_: SetOpt = None,
         out: Annotated[Path | None, typer.Option(help="directory for metrics, time series, figures")] = None,
         no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the PNG figures")] = False) -> None:
     """Run a scenario, print its metrics, write results into --out."""
-    from neurotrack.report import print_run
+    from neurotrack.commands._console import print_run
     from neurotrack.runner import run_scenario
 
     result = run_scenario(name, set_ or [])

@@ -1,4 +1,8 @@
-"""One registry by name for plants, controllers and references (safe-control-gym's ``make`` pattern)."""
+"""One registry by name for plants, controllers and references (safe-control-gym's ``make`` pattern).
+
+The bundled kinds register themselves when their packages are imported (``neurotrack.scenarios`` imports
+them all); the registry itself imports nothing above it.
+"""
 
 from __future__ import annotations
 
@@ -26,7 +30,6 @@ def register(category: str, kind: str) -> Callable[[type], type]:
 
 def lookup(category: str, kind: Any, where: str | None = None) -> type:
     """The class registered as ``kind``; a ConfigError naming the key and the known kinds otherwise."""
-    _load_builtin()
     table = _REGISTRIES[category]
     if not isinstance(kind, str) or kind not in table:
         key = where or f"{category}.kind"
@@ -35,12 +38,5 @@ def lookup(category: str, kind: Any, where: str | None = None) -> type:
 
 
 def kinds(category: str) -> list[str]:
-    _load_builtin()
     return sorted(_REGISTRIES[category])
 
-
-def _load_builtin() -> None:
-    # Importing the packages runs their @register decorators.
-    import neurotrack.controllers  # noqa: F401
-    import neurotrack.plants  # noqa: F401
-    import neurotrack.references  # noqa: F401

@@ -4,9 +4,9 @@ the sampled simulation of the 40 s experiment."""
 import numpy as np
 import pytest
 
-from neurotrack.explog import load_log, replay_controller
 from neurotrack.runner import run_scenario
 from neurotrack.scenarios import load_scenario
+from neurotrack.workflows.explog import load_log, replay_controller
 
 DESIRED = np.array([5.840, 10.915, 10.915, 5.840])
 

@@ -7,7 +7,6 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from neurotrack.compare import Variant, compare
 from neurotrack.controllers.torque_rbf import TorqueRBF, unit_direction
 from neurotrack.description import build, param, system
 from neurotrack.errors import ConfigError
@@ -16,6 +15,7 @@ from neurotrack.plants.diffdrive_wheels import DiffDriveWheels
 from neurotrack.references.base import RefView
 from neurotrack.references.paths import Circle
 from neurotrack.sim import ClosedLoop, SimSettings, simulate_batch
+from neurotrack.workflows.compare import Variant, compare
 
 # The robot starts exactly on a 1 m circle (period 15 s) with the feed-forward wheel rates, so the
 # outer loop starts exact and e_c(0) = 0: only the inner laws move V.

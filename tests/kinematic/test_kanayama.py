@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from neurotrack.kinematic.kanayama import kanayama, kanayama_commanded, pose_error
-from neurotrack.plants.diffdrive import pose_rate
+from neurotrack.kinematic.unicycle import pose_rate
 from neurotrack.references.base import RefView
 from neurotrack.references.paths import Circle, Line
 from neurotrack.references.velocity_profile import VelocityProfile

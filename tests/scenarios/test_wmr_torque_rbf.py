@@ -6,8 +6,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from neurotrack.compare import compare, write_comparison
 from neurotrack.references.velocity_profile import VelocityProfile
+from neurotrack.workflows.compare import compare, write_comparison
 
 
 @pytest.fixture(scope="module")

@@ -1,4 +1,4 @@
-"""``neurotrack bench``: the benchmark table (see ``neurotrack.bench.run``)."""
+"""``neurotrack bench``: the benchmark table (see ``neurotrack.workflows.bench.run``)."""
 
 from __future__ import annotations
 
@@ -25,8 +25,8 @@ def bench(
     from rich.console import Console
     from rich.table import Table
 
-    from neurotrack.bench import run as bench_run
     from neurotrack.errors import ConfigError
+    from neurotrack.workflows.bench import run as bench_run
 
     names = scenario or ["wmr-mlp-computed-torque"]
     which = tuple(p for p in peers.split(",") if p and p != "none")

@@ -27,8 +27,8 @@ def print_comparison(comp: Any) -> None:
     from rich import box
     from rich.table import Table
 
-    from neurotrack.compare import summary_columns
-    from neurotrack.report import console
+    from neurotrack.commands._console import console
+    from neurotrack.workflows.compare import summary_columns
 
     cols = [c for c in summary_columns(comp) if c != "run.diverged"]
     how = "one vmapped batch" if comp.batched else "one by one"
@@ -51,7 +51,7 @@ def print_comparison(comp: Any) -> None:
 def compare_cmd(name: str, variant: VariantOpt = None, set_: SetOpt = None, out: OutOpt = None,
                 no_plots: NoPlotsOpt = False) -> None:
     """Run labelled variants of a scenario side by side (one vmapped batch when their shapes agree)."""
-    from neurotrack.compare import compare, parse_variant, write_comparison
+    from neurotrack.workflows.compare import compare, parse_variant, write_comparison
 
     variants = [parse_variant(v) for v in variant or []]
     comp = compare(name, variants or None, set_ or [])

@@ -8,7 +8,7 @@ from typing import Annotated, Any
 
 import typer
 
-from neurotrack.excitation import KINDS
+from neurotrack.controllers.excitation import KINDS
 
 
 def _table(report: dict[str, Any]) -> Any:
@@ -40,10 +40,10 @@ def register(app: typer.Typer) -> None:
     ) -> None:
         """Excite the scenario's plant open loop and identify its subsystem by a dynamic NN online:
         identification error over time and a held-out prediction error with the weights frozen."""
+        from neurotrack.commands._console import console
         from neurotrack.errors import ConfigError
-        from neurotrack.identify import falling
-        from neurotrack.identify import identify as run_identify
-        from neurotrack.report import console
+        from neurotrack.workflows.identify import falling
+        from neurotrack.workflows.identify import identify as run_identify
 
         if excitation is not None and excitation not in KINDS:
             raise ConfigError(f"--excitation: {excitation!r} is not one of {', '.join(KINDS)}")

@@ -44,9 +44,9 @@ def sweep(
     = False,
 ) -> None:
     """Monte Carlo robustness: randomized runs, a summary table, per-run Parquet; resumes in the same --out."""
-    from neurotrack.report import console
-    from neurotrack.sweep import SweepManifest, run_sweep
-    from neurotrack.sweep.summary import summary_table
+    from neurotrack.commands._console import console
+    from neurotrack.workflows.sweep import SweepManifest, run_sweep
+    from neurotrack.workflows.sweep.summary import summary_table
 
     manifest = SweepManifest.create(name, set_ or [], vary or [], seed, samples, chunk)
     out = out or Path("runs") / f"sweep-{Path(name).stem}"
@@ -69,8 +69,8 @@ def sweep_replay(
     no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the figures")] = False,
 ) -> None:
     """Replay one sample of a sweep exactly (its chunk's program) and check it against its row."""
-    from neurotrack.report import console, print_run
-    from neurotrack.sweep import replay_sample
+    from neurotrack.commands._console import console, print_run
+    from neurotrack.workflows.sweep import replay_sample
 
     rep = replay_sample(directory, index)
     print_run(rep.result.metrics())

@@ -1,4 +1,4 @@
-"""Controllers, each registered by kind (every module here is imported on first lookup)."""
+"""Controllers, each registered by kind (every module here is imported with the package)."""
 
 from neurotrack._autoload import import_submodules
 from neurotrack.controllers.base import Controller

@@ -7,7 +7,7 @@ input, and its state is the network (x̂ and the weights), learning by
                    w_g' = P(−α2 S'(x) ⊙ u ⊙ e_id)                            # eq. (7), (16)–(17), (25)–(27)
     rnn (004):     x̂' = A x̂ + W σ(x) + Ω u,  W' = −η e_id σ(x)ᵀ              # section 4, eq. (24)
 
-with e_id = x̂ − x (eq. 12) on the subsystem the plant exposes (see ``neurotrack.identify``). Both
+with e_id = x̂ − x (eq. 12) on the subsystem the plant exposes (see ``neurotrack.workflows.identify``). Both
 read the measured x in their activations (series-parallel), which is what makes
 V = ½‖e_id‖² + ‖W̃‖²/(2α) non-increasing when the plant is a network of the same structure
 (Theorem 1). ``network.free_run = true`` feeds x̂ instead (a parallel, free-running model), used to
@@ -20,10 +20,10 @@ import jax
 import jax.numpy as jnp
 
 from neurotrack.controllers.base import Controller, weighted_sq
+from neurotrack.controllers.excitation import ExcitationFields
+from neurotrack.controllers.subsystems import SUBSYSTEMS, subsystem
 from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
-from neurotrack.excitation import ExcitationFields
-from neurotrack.identify import SUBSYSTEMS, subsystem
 from neurotrack.networks.dynamic import (
     actuated_rows,
     affine_learning,

@@ -33,8 +33,8 @@ import jax
 import jax.numpy as jnp
 
 from neurotrack.controllers.base import Controller
+from neurotrack.controllers.excitation import ExcitationFields
 from neurotrack.description import option, param, system
-from neurotrack.excitation import ExcitationFields
 from neurotrack.kinematic.kanayama import kanayama_commanded, kanayama_lyapunov
 from neurotrack.networks.dynamic import affine_control, affine_learning, affine_rate, affine_weight_lyapunov
 from neurotrack.networks.projection import check_projection, project_gain_rate

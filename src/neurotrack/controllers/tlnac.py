@@ -27,6 +27,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from neurotrack._ops.smallmat import mm
 from neurotrack.controllers.base import Controller, weighted_sq
 from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
@@ -35,7 +36,6 @@ from neurotrack.networks.mlp import lewis_rates
 from neurotrack.plants.mecanum import Mecanum
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
-from neurotrack.smallmat import mm
 
 Array = jax.Array
 

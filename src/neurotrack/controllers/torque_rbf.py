@@ -29,8 +29,8 @@ from neurotrack.controllers.base import Controller, weighted_sq
 from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.kinematic.lyapunov_sinc import pose_error, pose_lyapunov, sinc_law, wheel_speeds
+from neurotrack.kinematic.unicycle import pose_rate
 from neurotrack.networks.rbf import gaussian_rbf, rbf_output, rbf_weight_rate, ring_centres
-from neurotrack.plants.diffdrive import pose_rate
 from neurotrack.plants.diffdrive_wheels import DiffDriveWheels, body_velocity, regressor, yaw_rate
 from neurotrack.references.base import RefView
 from neurotrack.registry import register

@@ -5,10 +5,10 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from neurotrack.angles import wrap_angle
-from neurotrack.plants.diffdrive import pose_rate
+from neurotrack._ops.angles import wrap_angle
+from neurotrack._ops.sincos import cos_sin
+from neurotrack.kinematic.unicycle import pose_rate
 from neurotrack.references.base import RefView
-from neurotrack.sincos import cos_sin
 
 Array = jax.Array
 

@@ -17,8 +17,8 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from neurotrack.sincos import cos_sin
-from neurotrack.smallmat import inv3, mm, solve3
+from neurotrack._ops.sincos import cos_sin
+from neurotrack._ops.smallmat import inv3, mm, solve3
 
 Array = jax.Array
 

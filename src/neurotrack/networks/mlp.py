@@ -12,7 +12,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from neurotrack.smallmat import mm
+from neurotrack._ops.smallmat import mm
 
 Array = jax.Array
 

@@ -1,4 +1,4 @@
-"""Plants, each registered by kind (every module here is imported on first lookup)."""
+"""Plants, each registered by kind (every module here is imported with the package)."""
 
 from neurotrack._autoload import import_submodules
 from neurotrack.plants.base import Plant

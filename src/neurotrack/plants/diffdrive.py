@@ -12,26 +12,15 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from neurotrack.angles import wrap_angle
+from neurotrack._ops.angles import wrap_angle
+from neurotrack._ops.sincos import cos_sin
 from neurotrack.description import param, system
+from neurotrack.kinematic.unicycle import pose_rate
 from neurotrack.plants.base import Plant
 from neurotrack.plants.friction import viscous_coulomb
 from neurotrack.registry import register
-from neurotrack.sincos import cos_sin
 
 Array = jax.Array
-
-
-def selector(theta: Array) -> Array:
-    """S(q): body velocities (v, ω) to pose rates."""
-    c, s = cos_sin(theta)
-    return jnp.array([[c, 0.0], [s, 0.0], [0.0, 1.0]])
-
-
-def pose_rate(theta: Array, nu: Array) -> Array:
-    """q̇ = S(q) ν written out (a tiny matmul is a separate kernel call on CPU; this fuses)."""
-    c, s = cos_sin(theta)
-    return jnp.stack([nu[0] * c, nu[0] * s, nu[1]])
 
 
 def wheel_torques(tau_bar: Array, wheel_radius: Array, half_axle: Array) -> Array:

@@ -17,12 +17,12 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from neurotrack.angles import wrap_angle
+from neurotrack._ops.angles import wrap_angle
+from neurotrack._ops.sincos import cos_sin
 from neurotrack.description import param, system
+from neurotrack.kinematic.unicycle import pose_rate
 from neurotrack.plants.base import Plant
-from neurotrack.plants.diffdrive import pose_rate
 from neurotrack.registry import register
-from neurotrack.sincos import cos_sin
 
 Array = jax.Array
 

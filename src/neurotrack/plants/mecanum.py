@@ -34,13 +34,13 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from neurotrack._ops.sincos import cos_sin
+from neurotrack._ops.smallmat import mm, solve3
 from neurotrack.description import option, param, system
 from neurotrack.kinematic.mecanum_ik import jacobian, rotation
 from neurotrack.plants.base import Plant
 from neurotrack.plants.friction import viscous_coulomb
 from neurotrack.registry import register
-from neurotrack.sincos import cos_sin
-from neurotrack.smallmat import mm, solve3
 
 Array = jax.Array
 

@@ -1,4 +1,4 @@
-"""Reference trajectories, each registered by kind (every module here is imported on first lookup)."""
+"""Reference trajectories, each registered by kind (every module here is imported with the package)."""
 
 from neurotrack._autoload import import_submodules
 from neurotrack.references.base import Reference, RefView

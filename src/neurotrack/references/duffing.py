@@ -13,10 +13,10 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from neurotrack._ops.sincos import cos_sin
 from neurotrack.description import param, system
 from neurotrack.references.base import Reference
 from neurotrack.registry import register
-from neurotrack.sincos import cos_sin
 
 Array = jax.Array
 

@@ -13,11 +13,11 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from neurotrack._ops.sincos import cos_sin
 from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.references.base import Reference
 from neurotrack.registry import register
-from neurotrack.sincos import cos_sin
 
 Array = jax.Array
 

@@ -18,11 +18,11 @@ import math
 import jax
 import jax.numpy as jnp
 
+from neurotrack._ops.sincos import cos_sin
 from neurotrack.description import param, system
 from neurotrack.errors import ConfigError
 from neurotrack.references.base import Reference
 from neurotrack.registry import register
-from neurotrack.sincos import cos_sin
 
 Array = jax.Array
 

@@ -16,6 +16,9 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import neurotrack.controllers  # noqa: F401  (importing the model packages registers their kinds)
+import neurotrack.plants  # noqa: F401
+import neurotrack.references  # noqa: F401
 from neurotrack.description import build, to_table
 from neurotrack.errors import ConfigError
 from neurotrack.registry import lookup

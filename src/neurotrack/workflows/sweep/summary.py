@@ -18,7 +18,7 @@ import numpy as np
 import pandas as pd
 from rich.table import Table
 
-from neurotrack.sweep.rows import steady_columns
+from neurotrack.workflows.sweep.rows import steady_columns
 
 STATS = ("mean", "std", "p5", "p50", "p95", "worst", "cvar95")
 

@@ -20,8 +20,8 @@ import numpy as np
 
 from neurotrack.errors import ConfigError
 from neurotrack.scenarios.loader import Scenario, apply_overrides, build_scenario
-from neurotrack.sweep.manifest import SweepManifest, table_hash
-from neurotrack.sweep.spec import VarySpec, parse_vary, render_value
+from neurotrack.workflows.sweep.manifest import SweepManifest, table_hash
+from neurotrack.workflows.sweep.spec import VarySpec, parse_vary, render_value
 
 NOISE_STREAM = 0x6E6F6973  # "nois": a third seed word, so noise seeds never share the values' stream
 NOISE_KEY = "sim.noise_seed"

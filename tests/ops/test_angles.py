@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from neurotrack.angles import wrap_angle
+from neurotrack._ops.angles import wrap_angle
 
 
 def test_wrap_angle_range_and_agreement_with_atan2():

@@ -1,4 +1,4 @@
-"""``neurotrack.identify``: online DNN identification of a plant's subsystem, with a held-out check."""
+"""``neurotrack.workflows.identify``: online DNN identification of a plant's subsystem, with a held-out check."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from neurotrack.errors import ConfigError
-from neurotrack.identify import falling, identify, subsystem
+from neurotrack.workflows.identify import falling, identify, subsystem
 
 DNN_PLANT = """
 name = "dnn-plant-identify"

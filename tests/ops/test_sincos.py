@@ -4,7 +4,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from neurotrack.sincos import cos_sin
+from neurotrack._ops.sincos import cos_sin
 
 _cos_sin = jax.jit(cos_sin)
 

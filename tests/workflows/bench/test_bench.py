@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from neurotrack.bench.run import bench_scenario
+from neurotrack.workflows.bench.run import bench_scenario
 
 
 @pytest.mark.parametrize("overrides", [["sim.t_final=0.3"],
@@ -25,7 +25,7 @@ def test_every_peer_agrees_with_neurotrack(overrides):
 
 
 def test_a_disagreeing_peer_is_flagged(monkeypatch):
-    from neurotrack.bench import numpy_mlp_loop
+    from neurotrack.workflows.bench import numpy_mlp_loop
 
     real = numpy_mlp_loop.MLPLoop.plant_rate
 
@@ -60,8 +60,8 @@ def test_cli_writes_the_table(tmp_path):
 
 
 def test_batches_really_perturb_every_plant():
-    from neurotrack.bench.run import BODY_MASS
     from neurotrack.scenarios import list_scenarios, load_scenario
+    from neurotrack.workflows.bench.run import BODY_MASS
 
     for name, _ in list_scenarios():
         plant = load_scenario(name).loop.plant

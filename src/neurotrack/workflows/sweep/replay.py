@@ -19,10 +19,10 @@ import pandas as pd
 
 from neurotrack.errors import ConfigError
 from neurotrack.results import Result
-from neurotrack.sweep.rows import result_row
-from neurotrack.sweep.runner import replay_result
-from neurotrack.sweep.sampling import SweepPlan
-from neurotrack.sweep.store import SweepStore
+from neurotrack.workflows.sweep.chunks import replay_result
+from neurotrack.workflows.sweep.rows import result_row
+from neurotrack.workflows.sweep.sampling import SweepPlan
+from neurotrack.workflows.sweep.store import SweepStore
 
 
 @dataclass

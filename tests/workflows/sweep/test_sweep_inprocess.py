@@ -11,10 +11,10 @@ import pytest
 
 from neurotrack.errors import ConfigError
 from neurotrack.runner import run_scenario
-from neurotrack.sweep import SweepManifest, SweepPlan, replay_sample, run_sweep
-from neurotrack.sweep.rows import result_row
-from neurotrack.sweep.runner import replay_result
-from neurotrack.sweep.summary import column_stats
+from neurotrack.workflows.sweep import SweepManifest, SweepPlan, replay_sample, run_sweep
+from neurotrack.workflows.sweep.chunks import replay_result
+from neurotrack.workflows.sweep.rows import result_row
+from neurotrack.workflows.sweep.summary import column_stats
 
 NAME = "wmr-mlp-computed-torque"
 SHORT = ["sim.t_final=2.0"]
@@ -84,7 +84,7 @@ def test_files_and_summary(swept):
 
 
 def test_replay_counts_a_nan_against_a_number_as_a_mismatch():
-    from neurotrack.sweep.replay import Replay
+    from neurotrack.workflows.sweep.replay import Replay
 
     def diff(a, b):
         return Replay(sample=0, result=None, row={"m": a}, stored={"m": b}, overrides=[]).max_rel_diff

@@ -18,8 +18,8 @@ import dataclasses
 import jax
 import jax.numpy as jnp
 
+from neurotrack._ops.sincos import cos_sin
 from neurotrack.description import option, param
-from neurotrack.sincos import cos_sin
 
 Array = jax.Array
 

@@ -24,7 +24,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from neurotrack.errors import ConfigError, NeurotrackError
-from neurotrack.sweep.manifest import SweepManifest
+from neurotrack.workflows.sweep.manifest import SweepManifest
 
 
 class SweepStore:

@@ -5,8 +5,8 @@ import pytest
 import scipy.io
 
 from neurotrack.errors import ConfigError
-from neurotrack.explog import bundled_log_path, load_log, log_pose, reference_pose
 from neurotrack.scenarios import load_scenario
+from neurotrack.workflows.explog import bundled_log_path, load_log, log_pose, reference_pose
 
 
 def test_bundled_log_loads():

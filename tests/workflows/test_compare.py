@@ -10,8 +10,15 @@ import pytest
 from typer.testing import CliRunner
 
 from neurotrack.cli import app, main
-from neurotrack.compare import Variant, build_variants, compare, parse_variant, same_structure, split_assignments
 from neurotrack.errors import ConfigError
+from neurotrack.workflows.compare import (
+    Variant,
+    build_variants,
+    compare,
+    parse_variant,
+    same_structure,
+    split_assignments,
+)
 
 # the line case of tests/controllers/test_torque_rbf.py: shares its compiled program when run together
 LINE = ["sim.t_final=10", "reference.kind=line", "reference.velocity=[0.5, 0.5]", "plant.pose0=[2.2, -1.2, 0.5]"]

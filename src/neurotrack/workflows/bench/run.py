@@ -20,7 +20,6 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from neurotrack.bench import peers
 from neurotrack.errors import ConfigError
 from neurotrack.metrics import tracking_metrics
 from neurotrack.references.base import RefView
@@ -28,6 +27,7 @@ from neurotrack.runner import run_scenario
 from neurotrack.scenarios import load_scenario
 from neurotrack.scenarios.loader import Scenario
 from neurotrack.sim.simulate import simulate, simulate_batch, stack
+from neurotrack.workflows.bench import peers
 
 # Agreement tolerances (final plant state, max abs; RMS tracking errors, abs): fixed-step peers use
 # the same RK4 and step, adaptive ones their own error control (rtol 1e-8 scipy, 1e-6 python-control).
@@ -135,7 +135,7 @@ def _run_peer(peer: str, sc: Scenario, nt: Any, t_eval: np.ndarray, every: int, 
 
 
 def _numpy_rhs(sc: Scenario) -> Any:
-    from neurotrack.bench.numpy_mlp_loop import MLPLoop
+    from neurotrack.workflows.bench.numpy_mlp_loop import MLPLoop
 
     try:
         m = MLPLoop.from_scenario(sc)

@@ -10,11 +10,11 @@ cluster, ``store`` is the directory layout, ``summary`` the statistics and figur
 one sample exactly.
 """
 
-from neurotrack.sweep.manifest import SweepManifest
-from neurotrack.sweep.replay import Replay, replay_sample
-from neurotrack.sweep.runner import SweepOutcome, run_sweep
-from neurotrack.sweep.sampling import SweepPlan
-from neurotrack.sweep.spec import VarySpec, parse_vary
+from neurotrack.workflows.sweep.manifest import SweepManifest
+from neurotrack.workflows.sweep.replay import Replay, replay_sample
+from neurotrack.workflows.sweep.runner import SweepOutcome, run_sweep
+from neurotrack.workflows.sweep.sampling import SweepPlan
+from neurotrack.workflows.sweep.spec import VarySpec, parse_vary
 
 __all__ = ["Replay", "SweepManifest", "SweepOutcome", "SweepPlan", "VarySpec", "parse_vary", "replay_sample",
            "run_sweep"]

@@ -23,7 +23,7 @@ from typing import Any
 from uuid import uuid4
 
 from neurotrack.errors import ConfigError, NeurotrackError
-from neurotrack.sweep.runner import compute_chunk
+from neurotrack.workflows.sweep.chunks import compute_chunk
 
 CONNECT_TIMEOUT_S = 20
 WORKER_TIMEOUT_S = 60

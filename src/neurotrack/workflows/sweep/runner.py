@@ -25,56 +25,12 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from neurotrack.errors import ConfigError
 from neurotrack.results import Result
-from neurotrack.runner import run_batch
-from neurotrack.sweep.manifest import SweepManifest
-from neurotrack.sweep.rows import result_row
-from neurotrack.sweep.sampling import SweepPlan
-from neurotrack.sweep.store import SweepStore
-from neurotrack.sweep.summary import plot_histograms, summarize
-from neurotrack.sweep.validate import signature, validate_plan
-
-_PLANS: dict[str, SweepPlan] = {}
-
-
-def plan_for(manifest: dict[str, Any]) -> SweepPlan:
-    """The plan of a manifest dict, built once per process (a worker computes many chunks of one sweep)."""
-    key = json.dumps(manifest, sort_keys=True)
-    if key not in _PLANS:
-        _PLANS[key] = SweepPlan(SweepManifest.from_dict(manifest))
-    return _PLANS[key]
-
-
-def compute_chunk(manifest: dict[str, Any], index: int) -> list[dict[str, Any]]:
-    """The rows of chunk ``index``: a top-level function of plain data, so Dask can ship it to a worker."""
-    plan = plan_for(manifest)
-    return chunk_rows(plan, chunk_results(plan, index))
-
-
-def chunk_rows(plan: SweepPlan, pairs: list[tuple[int, Result]]) -> list[dict[str, Any]]:
-    """The Parquet rows of (sample, Result) pairs: the sample's drawn values and its metrics."""
-    return [result_row(i, plan.values(i), r) for i, r in pairs]
-
-
-def chunk_results(plan: SweepPlan, index: int) -> list[tuple[int, Result]]:
-    """(sample, Result) for every sample of chunk ``index``, run as one padded batch."""
-    m = plan.manifest
-    samples = list(m.chunk_range(index))
-    if not samples:
-        raise ConfigError(f"chunk {index}: out of range (this sweep has chunks 0..{m.n_chunks - 1})")
-    scenarios = [plan.scenario(i) for i in samples]
-    sig = signature(scenarios[0])
-    for i, sc in zip(samples, scenarios, strict=True):
-        if signature(sc) != sig:
-            raise ConfigError(f"sample {i}: its values change the compiled structure; a sweep may vary numeric "
-                              "values only")
-    padded = scenarios + [scenarios[-1]] * (m.chunk_size - len(scenarios))
-    return list(zip(samples, run_batch(padded)[: len(samples)], strict=True))
-
-
-def replay_result(plan: SweepPlan, k: int) -> Result:
-    """Sample ``k`` recomputed exactly as the sweep computed it: its whole chunk, the same program."""
-    plan.values(k)  # range check
-    return dict(chunk_results(plan, k // plan.manifest.chunk_size))[k]
+from neurotrack.workflows.sweep.chunks import chunk_results, chunk_rows, replay_result
+from neurotrack.workflows.sweep.manifest import SweepManifest
+from neurotrack.workflows.sweep.sampling import SweepPlan
+from neurotrack.workflows.sweep.store import SweepStore
+from neurotrack.workflows.sweep.summary import plot_histograms, summarize
+from neurotrack.workflows.sweep.validate import validate_plan
 
 
 @dataclass
@@ -100,7 +56,7 @@ def run_sweep(manifest: SweepManifest, out: str | Path, scheduler: str | None = 
         if scheduler is None:
             stream: Iterable[tuple[int, list[dict]]] = _local_chunks(plan, missing, kept)
         else:
-            from neurotrack.sweep.distributed import chunks_on_cluster
+            from neurotrack.workflows.sweep.distributed import chunks_on_cluster
 
             stream = chunks_on_cluster(scheduler, manifest.to_dict(), missing)
         with contextlib.closing(iter(stream)) as it:

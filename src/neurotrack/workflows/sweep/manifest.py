@@ -16,7 +16,7 @@ from typing import Any
 
 from neurotrack.errors import ConfigError
 from neurotrack.scenarios.loader import Scenario, apply_overrides, build_scenario, find_scenario
-from neurotrack.sweep.spec import parse_vary
+from neurotrack.workflows.sweep.spec import parse_vary
 
 FORMAT = "neurotrack-sweep/1"
 SPEC_FIELDS = ("scenario", "overrides", "varies", "seed", "samples", "chunk", "base_sha256")

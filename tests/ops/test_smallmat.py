@@ -4,7 +4,7 @@ import jax
 import numpy as np
 import pytest
 
-from neurotrack.smallmat import inv3, mm, solve3
+from neurotrack._ops.smallmat import inv3, mm, solve3
 
 
 def test_products_equal_matmul_for_every_operand_rank():

@@ -25,8 +25,8 @@ from neurotrack.errors import ConfigError
 from neurotrack.registry import lookup
 from neurotrack.scenarios.loader import SECTIONS, Scenario
 from neurotrack.sim.closed_loop import SimSettings
-from neurotrack.sweep.sampling import SweepPlan, current_value, set_element
-from neurotrack.sweep.spec import VarySpec
+from neurotrack.workflows.sweep.sampling import SweepPlan, current_value, set_element
+from neurotrack.workflows.sweep.spec import VarySpec
 
 
 def validate_plan(plan: SweepPlan) -> None:
