@@ -4,9 +4,22 @@ from __future__ import annotations
 
 import os
 
+import jax
 import pytest
 
+from neurotrack.host import configure
+
 os.environ.setdefault("MPLBACKEND", "Agg")
+
+
+# As the command line does: host settings before JAX starts, float64 for the eager checks of laws and plants
+# (each simulated run sets its own precision; tests/test_import.py checks a library user's interpreter).
+configure()
+jax.config.update("jax_enable_x64", True)
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "slow: long paper runs (still run by .ci/run; skip with -m 'not slow')")
 
 
 @pytest.fixture(scope="session")

@@ -1,24 +1,25 @@
-"""neurotrack: neuro-adaptive trajectory-tracking control in JAX."""
+"""neurotrack: neuro-adaptive trajectory-tracking control in JAX.
 
-import os
+The core API every workflow (compare, sweep, identify, replay, bench) is built on::
 
-# Batches of robots are split over the CPU cores: XLA runs one host "device" per core when asked before
-# its backend starts (no effect if the caller configured XLA already; NEUROTRACK_HOST_DEVICES=1 opts out).
-if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
-    _n = os.environ.get("NEUROTRACK_HOST_DEVICES", str(os.cpu_count() or 1))
-    os.environ["XLA_FLAGS"] = f"{os.environ.get('XLA_FLAGS', '')} --xla_force_host_platform_device_count={_n}".strip()
+    import neurotrack as nt
+    sc = nt.load_scenario("wmr-torque-rbf", ["plant.mass_platform=40"])   # the robot heavier, the belief not
+    res = nt.run_scenario(sc)                                             # a Result: signals, metrics, files
+    runs = nt.run_batch([sc, nt.load_scenario("wmr-torque-rbf")])         # one vmapped program
+    table = nt.ResultSet([("heavier", runs[0]), ("nominal", runs[1])]).to_pandas()
 
-# A closed loop is a long loop over a few hundred bytes of state. XLA's CPU runtime dispatches every
-# fused kernel of a loop body separately (≈ 40 ns each, 72 per RK4 step of the first paper) unless the
-# loop is "small", when it compiles the whole loop into one function. Its default bound (1 KiB accessed)
-# leaves our loops out; raising it made a 60 s, 1 ms run 3.4x faster with bit-identical results.
-if "xla_backend_extra_options" not in os.environ.get("XLA_FLAGS", ""):
-    os.environ["XLA_FLAGS"] = (f"{os.environ['XLA_FLAGS']} --xla_backend_extra_options="
-                               "xla_cpu_small_while_loop_byte_threshold=100000000")
+Importing it changes nothing global: the XLA host settings are applied by ``configure()``, which the
+engine calls before JAX starts (call it yourself first if your program starts JAX before running
+neurotrack), and each run chooses its own precision (``sim.precision``).
+"""
 
-import jax  # noqa: E402
-
-# Adaptive laws integrate small weight increments over long runs: float64 by default.
-jax.config.update("jax_enable_x64", True)
+from neurotrack.host import configure
+from neurotrack.result_set import ResultSet
+from neurotrack.results import Result
+from neurotrack.runner import run_batch, run_scenario
+from neurotrack.scenarios import Scenario, list_scenarios, load_scenario
 
 __version__ = "0.1.0"
+
+__all__ = ["Result", "ResultSet", "Scenario", "__version__", "configure", "list_scenarios", "load_scenario",
+           "run_batch", "run_scenario"]

@@ -62,7 +62,16 @@ _register_commands()
 
 
 def main() -> None:
-    """Entry point: user errors become one line on stderr and their exit code, never a traceback."""
+    """Entry point: user errors become one line on stderr and their exit code, never a traceback.
+
+    The command line owns its process, so it applies the host settings before JAX starts and computes in
+    float64 outside the compiled runs too (log replays, peers in the benchmark)."""
+    import jax
+
+    from neurotrack.host import configure
+
+    configure()
+    jax.config.update("jax_enable_x64", True)
     try:
         app()
     except NeurotrackError as exc:

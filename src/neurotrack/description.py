@@ -21,10 +21,11 @@ _NO_DEFAULT = dataclasses.MISSING
 
 
 def param(default: Any, *, key: str | None = None, check: str | None = None,
-          shape: tuple[int, ...] | None = None, doc: str = "") -> Any:
-    """A numeric parameter (a traced pytree leaf). ``check``: 'positive', 'nonneg' or None."""
+          shape: tuple[int, ...] | None = None, allow_inf: bool = False, doc: str = "") -> Any:
+    """A numeric parameter (a traced pytree leaf). ``check``: 'positive', 'nonneg' or None. Every value is
+    checked finite when it is built (NaN never passes; ``allow_inf``: +inf is a meaningful value)."""
     return dataclasses.field(default=default, metadata={
-        "static": False, "key": key, "check": check, "shape": shape, "doc": doc})
+        "static": False, "key": key, "check": check, "shape": shape, "allow_inf": allow_inf, "doc": doc})
 
 
 def option(default: Any, *, key: str | None = None, choices: tuple | None = None,
@@ -65,6 +66,11 @@ def _arrays_from_sequences(self: Any) -> None:
         value = getattr(self, f.name)
         if not f.metadata.get("static", False) and isinstance(value, tuple | list):
             object.__setattr__(self, f.name, np.asarray(value, dtype=np.float64))
+
+
+def configurable(f: dataclasses.Field) -> bool:
+    """Whether a field is a key of its config table (a controller's ``model`` is built apart)."""
+    return f.init and not f.metadata.get("model", False)
 
 
 def config_key(f: dataclasses.Field) -> str:
@@ -120,22 +126,29 @@ def _coerce(value: Any, f: dataclasses.Field, hint: Any, where: str) -> Any:
 
 
 def _check(value: Any, f: dataclasses.Field, where: str) -> None:
-    check = f.metadata.get("check")
-    if check is None or isinstance(value, str | bool):
+    if isinstance(value, str | bool):
         return
+    check = f.metadata.get("check")
     arr = np.asarray(value, dtype=float)
-    if not np.all(np.isfinite(arr)):
-        raise ConfigError(f"{where}: must be finite, got {value!r}")
+    if np.any(np.isnan(arr)):
+        raise ConfigError(f"{where}: must be a number, got {_shown(value)}")
+    if not np.all(np.isfinite(arr)) and not (f.metadata.get("allow_inf") and np.all(arr > -np.inf)):
+        raise ConfigError(f"{where}: must be finite, got {_shown(value)}")
     if check == "positive" and not np.all(arr > 0):
         raise ConfigError(f"{where}: must be positive, got {value!r}")
     if check == "nonneg" and not np.all(arr >= 0):
         raise ConfigError(f"{where}: must be non-negative, got {value!r}")
 
 
+def _shown(value: Any) -> str:
+    """A value as a user wrote it (nan, inf, lists), not numpy's repr."""
+    return str(np.asarray(value).tolist()) if isinstance(value, np.ndarray) else repr(value)
+
+
 def build(cls: type, table: Mapping[str, Any], where: str, ignore: tuple[str, ...] = ("kind",)) -> Any:
     """Build description ``cls`` from a config table; unknown keys, wrong types, bad values -> ConfigError."""
     hints = typing.get_type_hints(cls)
-    fields = {config_key(f): f for f in dataclasses.fields(cls) if f.init}
+    fields = {config_key(f): f for f in dataclasses.fields(cls) if configurable(f)}
     flat = {k: v for k, v in flatten_table(table).items() if k not in ignore}
     kwargs: dict[str, Any] = {}
     for key, value in flat.items():
@@ -167,7 +180,7 @@ def to_table(obj: Any) -> dict[str, Any]:
     if kind:
         out["kind"] = kind
     for f in dataclasses.fields(obj):
-        if not f.init:
+        if not configurable(f):
             continue
         value = getattr(obj, f.name)
         if isinstance(value, np.ndarray | jax.Array):
@@ -182,4 +195,4 @@ def to_table(obj: Any) -> dict[str, Any]:
 
 def describe_fields(cls: type) -> list[tuple[str, Any, str]]:
     """(key, default, doc) for every configurable field: what `neurotrack show` documents."""
-    return [(config_key(f), f.default, f.metadata.get("doc", "")) for f in dataclasses.fields(cls) if f.init]
+    return [(config_key(f), f.default, f.metadata.get("doc", "")) for f in dataclasses.fields(cls) if configurable(f)]

@@ -36,6 +36,8 @@ def plot_result(res: Any, out_dir: str | Path | None = None) -> list[Any]:
     """x–y path, tracking errors, inputs, weight norms, Lyapunov trace, phase portraits."""
     s, t = res.signals, res.t
     out = Path(out_dir) if out_dir is not None else None
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
     made: list[Any] = []
     if {"x", "y", "x_r", "y_r"} <= s.keys():
         fig, ax = plt.subplots(figsize=(5.5, 5))

@@ -12,7 +12,6 @@ from neurotrack.metrics import position_rms_steady
 from neurotrack.networks.mlp import mlp_forward
 from neurotrack.plants.diffdrive import DiffDrive
 from neurotrack.references.velocity_profile import VelocityProfile
-from neurotrack.results import Result
 from neurotrack.sim import ClosedLoop, SimSettings, simulate
 
 OMEGA_R = 0.5
@@ -39,8 +38,8 @@ class NetworkFrictionRobot(DiffDrive):
 class FlippedWLaw(MLPComputedTorque):
     """The same controller with the sign of the output-layer law flipped."""
 
-    def step(self, c, y, ref, plant):
-        u, cdot, signals = super().step(c, y, ref, plant)
+    def step(self, c, y, ref):
+        u, cdot, signals = super().step(c, y, ref)
         return u, {"W": -cdot["W"], "V": cdot["V"]}, signals
 
 
@@ -94,9 +93,15 @@ def test_robot_reverses_then_joins_the_line(paper1_runs):
     assert np.isfinite(learn["norm_V"]).all() and learn["norm_V"].max() < 100
 
 
-def test_paper_gains_scenario_runs():
+def test_paper_gains_lag_where_the_scenarios_gains_track(paper1_runs):
+    """The paper's K4 = 0.5, F = 1e-3, G = 5e-3 cannot overcome this robot's friction: a steady lag of metres
+    (measured 1.8 m in x) that the scenario's gains (K4 = F = G = 5) bring to millimetres (7 mm)."""
     from neurotrack.runner import run_scenario
 
-    res = run_scenario("wmr-mlp-computed-torque-paper-gains")
-    assert isinstance(res, Result) and not res.diverged
-    assert res["norm_W"][-1] < 1.0   # the paper's rates barely train the network on this plant
+    paper = run_scenario("wmr-mlp-computed-torque-paper-gains")
+    tuned = paper1_runs[0]
+    assert not paper.diverged
+    steady = {k: (paper.metrics()["tracking"][k]["rms_steady"], tuned.metrics()["tracking"][k]["rms_steady"])
+              for k in ("x", "y")}
+    assert all(p_ > 1.0 and p_ > 50 * t_ for p_, t_ in steady.values()), steady
+    assert paper["norm_W"][-1] < 0.1 * tuned["norm_W"][-1]   # the paper's rates barely train the network

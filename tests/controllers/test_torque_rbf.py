@@ -7,13 +7,15 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from neurotrack.controllers.torque_rbf import TorqueRBF, unit_direction
+from neurotrack.controllers.base import unit_direction
+from neurotrack.controllers.torque_rbf import TorqueRBF
 from neurotrack.description import build, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.kinematic.lyapunov_sinc import wheel_speeds
 from neurotrack.plants.diffdrive_wheels import DiffDriveWheels
 from neurotrack.references.base import RefView
 from neurotrack.references.paths import Circle
+from neurotrack.scenarios import load_scenario
 from neurotrack.sim import ClosedLoop, SimSettings, simulate_batch
 from neurotrack.workflows.compare import Variant, compare
 
@@ -34,8 +36,8 @@ class SignedLaws(TorqueRBF):
     p_sign: float = param(1.0)
     w_sign: float = param(1.0)
 
-    def step(self, c, y, ref, plant):
-        u, cdot, signals = super().step(c, y, ref, plant)
+    def step(self, c, y, ref):
+        u, cdot, signals = super().step(c, y, ref)
         return u, {"p_hat": self.p_sign * cdot["p_hat"], "W": self.w_sign * cdot["W"]}, signals
 
 
@@ -48,7 +50,7 @@ class RBFDisturbedWheels(DiffDriveWheels):
     W_star: jnp.ndarray = param(tuple(map(tuple, W_STAR)))
 
     def dynamics(self, x, u, t):
-        w_c = self.law.commanded(x[:3], x[3:5], RefView(self.path, jnp.zeros(0), t), self)[0]
+        w_c = self.law.commanded(x[:3], x[3:5], RefView(self.path, jnp.zeros(0), t))[0]
         d = jnp.asarray(self.W_star).T @ self.law.features(x[3:5] - w_c)
         return super().dynamics(x, u + d, t)
 
@@ -63,7 +65,8 @@ def lyapunov_runs():
     path = Circle(radius=RADIUS, period=PERIOD)
 
     def robot(W_star):
-        return RBFDisturbedWheels(pose0=POSE_START, w0=W_START, disturbance_amp=np.zeros(2), law=TorqueRBF(),
+        return RBFDisturbedWheels(pose0=POSE_START, w0=W_START, disturbance_amp=np.zeros(2),
+                                  law=TorqueRBF().with_model(DiffDriveWheels()),
                                   path=path, W_star=W_star)
 
     zero = np.zeros((2, 2))
@@ -138,12 +141,12 @@ def test_full_lyapunov_adds_the_pose_term():
     path = Circle(radius=RADIUS, period=PERIOD)
     y = {"q": jnp.array([0.3, -0.2, 0.4]), "w": jnp.array([1.0, 2.0])}
     rv = RefView(path, jnp.zeros(0), jnp.asarray(0.7))
-    full, vel = TorqueRBF(), TorqueRBF(lyapunov_terms="velocity")
+    full, vel = TorqueRBF().with_model(plant), TorqueRBF(lyapunov_terms="velocity").with_model(plant)
 
     @jax.jit  # one compile instead of many eager dispatches
     def parts():
-        c = full.initial_state(plant)
-        e_p = full.commanded(y["q"], y["w"], rv, plant)[2]
+        c = full.initial_state(y)
+        e_p = full.commanded(y["q"], y["w"], rv)[2]
         return full.lyapunov(c, y, rv, plant) - vel.lyapunov(c, y, rv, plant), 0.5 * jnp.sum(e_p**2)
 
     dv, vp = parts()
@@ -151,11 +154,16 @@ def test_full_lyapunov_adds_the_pose_term():
     np.testing.assert_allclose(dv, vp, rtol=1e-12)
 
 
-def test_initial_estimate_is_a_fraction_of_the_true_parameters():
-    plant = DiffDriveWheels()
-    c = TorqueRBF(p0_fraction=0.6).initial_state(plant)
-    np.testing.assert_allclose(c["p_hat"], 0.6 * plant.parameters(), rtol=1e-14)
-    assert c["W"].shape == (2, 2) and not np.any(c["W"])
+def test_initial_estimate_is_a_fraction_of_the_models_parameters_not_the_truths():
+    nominal = load_scenario("wmr-torque-rbf")
+    heavier_robot = load_scenario("wmr-torque-rbf", ["plant.mass_platform=40"])
+    heavier_belief = load_scenario("wmr-torque-rbf", ["controller.model.mass_platform=40"])
+    p0 = {k: np.asarray(sc.loop.initial_state()["ctrl"]["p_hat"]) for k, sc in
+          (("nominal", nominal), ("robot", heavier_robot), ("belief", heavier_belief))}
+    np.testing.assert_allclose(p0["nominal"], 0.6 * nominal.loop.plant.parameters(), rtol=1e-14)
+    np.testing.assert_array_equal(p0["robot"], p0["nominal"])       # the truth moved, the belief did not
+    np.testing.assert_allclose(p0["belief"], 0.6 * heavier_robot.loop.plant.parameters(), rtol=1e-14)
+    assert np.all(np.asarray(nominal.loop.initial_state()["ctrl"]["W"]) == 0)
 
 
 CASES = {

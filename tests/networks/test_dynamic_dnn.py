@@ -42,8 +42,8 @@ def doc(**ctrl_extra: object) -> dict:
 class FlippedIdentifier(DNNIdentifier):
     """The identifier with the sign of both learning laws flipped (W' = +α e S ᵀ ...)."""
 
-    def rates(self, c, x, u, plant):
-        r, removed = super().rates(c, x, u, plant)
+    def rates(self, c, x, u):
+        r, removed = super().rates(c, x, u)
         return {**r, "Wf": -r["Wf"], "wg": -r["wg"]}, removed
 
 

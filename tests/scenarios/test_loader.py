@@ -109,3 +109,29 @@ def test_plants_track_with_only_their_declared_reference_keys():
 def test_a_reference_that_does_not_fit_is_a_clear_error(scenario, override, message):
     with pytest.raises(ConfigError, match=message):
         load_scenario(scenario, [override])
+
+
+@pytest.mark.parametrize("override, message", [
+    ("plant.pose0=[nan, 0, 0]", "plant.pose0: must be a number, got [nan, 0.0, 0.0]"),
+    ("plant.disturbance_amp=[inf, 0]", "plant.disturbance_amp: must be finite, got [inf, 0.0]"),
+    ("controller.gains.K4=nan", "controller.gains.K4: must be a number"),
+    ("controller.model.wheel_radius=inf", "controller.model.wheel_radius: must be finite"),
+    ("sim.t_final=2.005", "sim.t_final: 2.005 s is not a whole number of record_dt = 0.01 s (the run would end at "
+                          "2 s)"),
+])
+def test_non_finite_values_and_a_torn_last_record_are_refused_when_built(override, message):
+    with pytest.raises(ConfigError) as err:
+        load_scenario("wmr-mlp-computed-torque", [override])
+    assert str(err.value).startswith(message)
+
+
+def test_an_infinite_value_that_means_something_is_kept():
+    sc = load_scenario("wmr-dnn-indirect", ["controller.projection.barrier_rate=inf"])  # the exact projection
+    assert sc.loop.controller.barrier_rate == float("inf")
+    with pytest.raises(ConfigError, match="must be finite"):
+        load_scenario("wmr-dnn-indirect", ["controller.projection.barrier_rate=-inf"])
+
+
+def test_an_excitation_with_the_wrong_number_of_channels_is_refused():
+    with pytest.raises(ConfigError, match=r"controller\.excitation\.amplitude: expected 1 or 2 values .* got 3"):
+        load_scenario("wmr-dnn-indirect", ["controller.excitation.amplitude=[1, 2, 3]"])

@@ -28,7 +28,7 @@ def test_variants_are_the_papers_comparison(paper):
 
 def test_network_makes_the_steady_position_error_clearly_smaller(paper):
     comp, _ = paper
-    rows = {r["variant"]: r for r in comp.rows()}
+    rows = {r["label"]: r for r in comp.rows()}
     with_nn, without = rows["with-nn"], rows["without-nn"]
     assert with_nn["position.rms_steady"] < 0.3 * without["position.rms_steady"]
     for s in ("x", "y", "theta"):
@@ -64,7 +64,7 @@ def test_robot_joins_the_u_turn_reference(paper):
 def test_files_written(paper):
     comp, out = paper
     df = pd.read_csv(out / "comparison.csv")
-    assert list(df["variant"]) == comp.labels and df.columns[0] == "variant"
+    assert list(df["label"]) == comp.labels and df.columns[0] == "label"
     for col in ("x.rms_steady", "y.rms_steady", "theta.rms_steady", "position.rms_steady", "tau_r.rms",
                 "tau_l.rms", "run.diverged"):
         assert col in df.columns

@@ -1,4 +1,5 @@
-"""``compare``: variant specs, batched = one by one, comparison.csv, the CLI and its exit codes."""
+"""``compare``: variant specs, batched = one by one, comparison.csv, the CLI and its exit codes; every bundled
+scenario's own variants run."""
 
 from __future__ import annotations
 
@@ -11,6 +12,8 @@ from typer.testing import CliRunner
 
 from neurotrack.cli import app, main
 from neurotrack.errors import ConfigError
+from neurotrack.scenarios import list_scenarios, load_scenario
+from neurotrack.scenarios.loader import find_scenario
 from neurotrack.workflows.compare import (
     Variant,
     build_variants,
@@ -30,13 +33,15 @@ def test_parse_variant():
     v = parse_variant("slow:controller.gains.k1=1.0,plant.pose0=[0.0, 1.0, 0.0]")
     assert v == Variant("slow", ("controller.gains.k1=1.0", "plant.pose0=[0.0, 1.0, 0.0]"))
     assert parse_variant("as-is:") == Variant("as-is", ())
+    # a label is for people: any text but ':' (the directory under --out is its slug)
+    assert parse_variant("paper α1 = 4, a/b:") == Variant("paper α1 = 4, a/b", ())
     assert split_assignments('a=1, b="x,y", c=[1, [2, 3]]') == ["a=1", 'b="x,y"', "c=[1, [2, 3]]"]
 
 
 @pytest.mark.parametrize("spec, match", [
     ("controller.gains.k1=1.0", "expected LABEL:KEY=VALUE"),
-    (":controller.gains.k1=1.0", "label"),
-    ("a/b:controller.gains.k1=1.0", "label"),
+    (":controller.gains.k1=1.0", "empty variant label"),
+    ("  :controller.gains.k1=1.0", "empty variant label"),
     ("x:controller.gains.k1", "KEY=VALUE"),
 ])
 def test_bad_variant_specs(spec, match):
@@ -70,7 +75,7 @@ def test_batched_equals_one_by_one():
         for name in ("e_x", "e_y", "e_theta", "tau_r", "p_hat3", "norm_W", "lyapunov"):
             np.testing.assert_allclose(a[name], b[name], rtol=1e-9, atol=1e-12)
     ra, rb = batched.rows(), single.rows()
-    assert [r["variant"] for r in ra] == ["soft", "stiff"]
+    assert [r["label"] for r in ra] == ["soft", "stiff"]
     assert ra[0]["x.rms_steady"] == pytest.approx(rb[0]["x.rms_steady"], rel=1e-9)
     assert ra[0]["x.rms"] != pytest.approx(ra[1]["x.rms"], rel=1e-3)   # the gains did differ
 
@@ -88,8 +93,9 @@ def test_cli_writes_the_comparison(tmp_path):
     assert res.exit_code == 0, res.output
     assert "one vmapped batch" in res.output and "soft" in res.output
     df = pd.read_csv(tmp_path / "comparison.csv")
-    assert list(df["variant"]) == ["soft", "stiff"]
-    assert {"x.rms_steady", "position.rms_steady", "tau_r.rms"} <= set(df.columns)
+    assert list(df["label"]) == ["soft", "stiff"] and df.columns[0] == "label"
+    assert {"x.rms_steady", "position.rms_steady", "tau_r.rms", "run.diverged", "run.t_diverged"} <= set(df.columns)
+    assert df["run.t_diverged"].isna().all()
     assert (tmp_path / "soft" / "metrics.json").exists() and not list(tmp_path.glob("*.png"))
 
 
@@ -97,7 +103,7 @@ def test_cli_exits_3_after_writing_when_a_variant_diverges(tmp_path):
     res = CliRunner().invoke(app, _cli_args(tmp_path, "--set", "sim.divergence_limit=2.5"))
     assert res.exit_code == 3, res.output
     df = pd.read_csv(tmp_path / "comparison.csv")
-    assert df["run.diverged"].all()
+    assert df["run.diverged"].all() and (df["run.t_diverged"] < 10).all()
     assert (tmp_path / "stiff" / "timeseries.csv").exists()
 
 
@@ -107,3 +113,19 @@ def test_cli_bad_spec_is_exit_2(monkeypatch, capsys):
         main()
     assert exc.value.code == 2
     assert "expected LABEL:KEY=VALUE" in capsys.readouterr().err
+
+
+WITH_VARIANTS = [name for name, _ in list_scenarios() if find_scenario(name).get("variants")]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", WITH_VARIANTS)
+def test_every_scenarios_own_variants_run(name, tmp_path):
+    # their labels ("network on", "paper α1 = 4, α2 = 3") are for people; --out uses their slugs
+    labels = [v["label"] for v in load_scenario(name).variants]
+    res = CliRunner().invoke(app, ["compare", name, "--set", "sim.t_final=0.5", "--out", str(tmp_path), "--no-plots"])
+    assert res.exit_code in (0, 3), res.output  # 3: a variant diverged, which is a result, not a failure
+    df = pd.read_csv(tmp_path / "comparison.csv")
+    assert df["label"].tolist() == labels
+    dirs = sorted(p.name for p in tmp_path.iterdir() if p.is_dir())
+    assert len(dirs) == len(labels) and all((tmp_path / d / "metrics.json").exists() for d in dirs)

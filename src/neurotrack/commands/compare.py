@@ -14,7 +14,7 @@ import typer
 VariantOpt = Annotated[list[str] | None, typer.Option(
     "--variant", help="LABEL:KEY=VALUE[,KEY=VALUE] (repeatable); default: the scenario's own variants")]
 SetOpt = Annotated[list[str] | None, typer.Option("--set", help="dotted override for every variant (repeatable)")]
-OutOpt = Annotated[Path | None, typer.Option(help="directory for comparison.csv, figures and DIR/<label>/")]
+OutOpt = Annotated[Path | None, typer.Option(help="directory for comparison.csv, figures and DIR/<slug of label>/")]
 NoPlotsOpt = Annotated[bool, typer.Option("--no-plots", help="skip the PNG figures")]
 
 
@@ -25,12 +25,14 @@ def _fmt(x: Any) -> str:
 def print_comparison(comp: Any) -> None:
     """One table: a row per variant, steady-window error RMS, position RMS, input RMS."""
     from rich import box
+    from rich.markup import escape
     from rich.table import Table
 
     from neurotrack.commands._console import console
+    from neurotrack.result_set import DIVERGED, LABEL
     from neurotrack.workflows.compare import summary_columns
 
-    cols = [c for c in summary_columns(comp) if c != "run.diverged"]
+    cols = [c for c in summary_columns(comp) if c != DIVERGED]
     how = "one vmapped batch" if comp.batched else "one by one"
     table = Table(title=f"{comp.scenario}: {len(comp.results)} variants ({how})", box=box.SIMPLE_HEAD,
                   caption="errors, position: RMS over the steady window; inputs: RMS over the run")
@@ -38,26 +40,26 @@ def print_comparison(comp: Any) -> None:
     for c in cols:  # short headers (the signal) keep the table inside 80 columns; the CSV has full names
         table.add_column(c.split(".")[0], justify="right", no_wrap=True)
     for row in comp.rows():
-        mark = " [bold red](diverged)[/bold red]" if row["run.diverged"] else ""
-        table.add_row(row["variant"] + mark, *(_fmt(row[c]) for c in cols))
+        mark = " [bold red](diverged)[/bold red]" if row[DIVERGED] else ""
+        table.add_row(escape(row[LABEL]) + mark, *(_fmt(row[c]) for c in cols))
     console.print(table)
     t0, t1 = comp.results[0].steady_window
     console.print(f"steady window [{t0:.4g}, {t1:.4g}] s")
     for label in comp.diverged:
         r = comp.result(label)
-        console.print(f"[bold red]{label}: diverged at t ≈ {r.t_diverged:.4g} s[/bold red]")
+        console.print(f"[bold red]{escape(label)}: diverged at t ≈ {r.t_diverged:.4g} s[/bold red]")
 
 
 def compare_cmd(name: str, variant: VariantOpt = None, set_: SetOpt = None, out: OutOpt = None,
                 no_plots: NoPlotsOpt = False) -> None:
     """Run labelled variants of a scenario side by side (one vmapped batch when their shapes agree)."""
-    from neurotrack.workflows.compare import compare, parse_variant, write_comparison
+    from neurotrack.workflows.compare import compare, parse_variant
 
     variants = [parse_variant(v) for v in variant or []]
     comp = compare(name, variants or None, set_ or [])
     print_comparison(comp)
     if out is not None:
-        write_comparison(comp, out, plots=not no_plots)
+        comp.save(out, plots=not no_plots)
         typer.echo(f"wrote {out}/")
     if comp.diverged:
         raise typer.Exit(3)

@@ -19,7 +19,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from neurotrack.controllers.base import Controller, weighted_sq
+from neurotrack.controllers.base import Controller, ideal_weight_term, norm
 from neurotrack.controllers.excitation import ExcitationFields
 from neurotrack.controllers.subsystems import SUBSYSTEMS, subsystem
 from neurotrack.description import option, param, system
@@ -71,7 +71,7 @@ class DNNIdentifier(ExcitationFields, Controller):
     projection: bool = option(True, key="projection.enabled", doc="project the W_g rate (eq. 25–27)")
     w_min: Array = param(0.005, key="projection.w_min", check="nonneg", doc="|w_g,i| ≥ w_min")
     w_max: float = param(5.0, key="projection.w_max", check="positive", doc="‖W_g‖ ≤ w_max")
-    barrier_rate: float = param(float("inf"), key="projection.barrier_rate",
+    barrier_rate: float = param(float("inf"), key="projection.barrier_rate", allow_inf=True,
                                 doc="k, 1/s: faces attract at rate k (inf: the exact projection)")
     ideal_Wf: Array = param((), key="lyapunov.ideal_Wf", doc="W_f* if known (a dnn-plant): adds ‖W̃_f‖²/2α1")
     ideal_wg: Array = param((), key="lyapunov.ideal_wg", doc="w_g* if known")
@@ -83,12 +83,21 @@ class DNNIdentifier(ExcitationFields, Controller):
         if self.projection:
             check_projection(self.wg0, self.w_min, self.w_max, self.barrier_rate, where)
 
-    def network_form(self, plant: Plant) -> str:
+    def model_keys_for(self, plant_kind: str) -> tuple[str, ...]:
+        return subsystem(plant_kind).model_keys
+
+    def check_model(self, where: str) -> None:
+        self.check_excitation(self._sizes()[1], where)
+
+    def network_form(self, plant: Plant | None = None) -> str:
+        """The network's form on ``plant`` (default: the controller's model)."""
+        plant = self.model if plant is None else plant
         return subsystem(plant.kind).form if self.form == "auto" else self.form
 
-    def _sizes(self, plant: Plant) -> tuple[int, int]:
+    def _sizes(self) -> tuple[int, int]:
+        plant = self.model
         n, m = subsystem(plant.kind).size(plant)
-        if self.network_form(plant) == "affine" and n != m:
+        if self.network_form() == "affine" and n != m:
             raise ConfigError(f"controller.network.form: the affine network needs as many inputs as states; "
                               f"plant '{plant.kind}' gives {n} states and {m} inputs (use 'rnn')")
         return n, m
@@ -96,55 +105,56 @@ class DNNIdentifier(ExcitationFields, Controller):
     def gain_sign(self, n: int) -> Array:
         return jnp.where(_full(self.wg0, (n,), "controller.network.wg0") >= 0.0, 1.0, -1.0)
 
-    def initial_state(self, plant: Plant) -> dict[str, Array]:
-        n, _ = self._sizes(plant)
-        x0 = subsystem(plant.kind).state(plant, plant.measure(plant.initial_state()))
-        if self.network_form(plant) == "affine":
+    def initial_state(self, y0: dict[str, Array]) -> dict[str, Array]:
+        n, _ = self._sizes()
+        x0 = subsystem(self.model.kind).state(self.model, y0)   # x̂(0): the first measurement
+        if self.network_form() == "affine":
             return {"xhat": x0, "Wf": _full(self.Wf0, (n, n + int(self.bias)), "controller.network.Wf0"),
                     "wg": _full(self.wg0, (n,), "controller.network.wg0")}
         return {"xhat": x0, "W": _full(self.W0, (n, n), "controller.network.W0")}
 
-    def rates(self, c: dict[str, Array], x: Array, u: Array, plant: Plant) -> tuple[dict[str, Array], Array]:
+    def rates(self, c: dict[str, Array], x: Array, u: Array) -> tuple[dict[str, Array], Array]:
         """(ċ, ‖what the projection removed from the W_g rate‖): the network's state rate and its
         learning laws, the projection applied."""
         xhat = c["xhat"]
         # a traced flag, not an option: the held-out runs of ``identify`` share one compiled program
         z = jnp.where(self.free_run, xhat, x)
         e_id = xhat - x
-        if self.network_form(plant) == "affine":
+        if self.network_form() == "affine":
             xhat_dot = affine_rate(xhat, z, u, self.lam, c["Wf"], c["wg"], self.slope, self.zeta, self.bias)
             Wf_dot, raw = affine_learning(e_id, z, u, self.alpha1, self.alpha2, self.slope, self.zeta, self.bias)
             wg_dot = raw
             if self.projection:
                 wg_dot = project_gain_rate(c["wg"], raw, self.gain_sign(x.shape[0]), self.w_min, self.w_max,
                                            self.barrier_rate)
-            return {"xhat": xhat_dot, "Wf": Wf_dot, "wg": wg_dot}, jnp.sqrt(jnp.sum((raw - wg_dot) ** 2))
-        Omega = actuated_rows(*self._sizes(plant))
+            return {"xhat": xhat_dot, "Wf": Wf_dot, "wg": wg_dot}, norm(raw - wg_dot)
+        Omega = actuated_rows(*self._sizes())
         # e_id = x̂ − x, so W' = −η e_id σᵀ is eq. (24) with the plant-minus-model error.
         cdot = {"xhat": rnn_rate(xhat, z, u, self.lam, c["W"], Omega), "W": rnn_learning(-e_id, z, self.eta)}
         return cdot, jnp.zeros(())
 
-    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Plant
+    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView
              ) -> tuple[Array, dict[str, Array], dict[str, Array]]:
-        sub = subsystem(plant.kind)
-        n, m = self._sizes(plant)
-        x = sub.state(plant, y)
+        model = self.model
+        sub = subsystem(model.kind)
+        n, m = self._sizes()
+        x = sub.state(model, y)
         u = self.excitation(jnp.asarray(ref.t, float), m)
-        cdot, removed = self.rates(c, x, u, plant)
+        cdot, removed = self.rates(c, x, u)
         e_id = c["xhat"] - x
-        labels = sub.labels(plant)
+        labels = sub.labels(model)
         signals = {f"eid_{k}": e_id[i] for i, k in enumerate(labels)}
         signals.update({f"xnn_{k}": c["xhat"][i] for i, k in enumerate(labels)})
         signals.update({f"unn_{j + 1}": u[j] for j in range(m)})
-        signals["norm_eid"] = jnp.sqrt(jnp.sum(e_id**2))
+        signals["norm_eid"] = norm(e_id)
         if "wg" in c:
-            signals["norm_Wf"] = jnp.sqrt(jnp.sum(c["Wf"] ** 2))
-            signals["norm_Wg"] = jnp.sqrt(jnp.sum(c["wg"] ** 2))
+            signals["norm_Wf"] = norm(c["Wf"])
+            signals["norm_Wg"] = norm(c["wg"])
             signals.update({f"wg_{i + 1}": c["wg"][i] for i in range(n)})
             signals["proj_removed"] = removed
         else:
-            signals["norm_W"] = jnp.sqrt(jnp.sum(c["W"] ** 2))
-        return sub.to_plant(plant, u), cdot, signals
+            signals["norm_W"] = norm(c["W"])
+        return sub.to_plant(model, u), cdot, signals
 
     def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Plant) -> Array:
         """V = ½‖e_id‖² [+ ‖W̃_f‖²/(2α1) + ‖W̃_g‖²/(2α2), or ‖W̃‖²/(2η), when the ideal weights are given]."""
@@ -153,6 +163,6 @@ class DNNIdentifier(ExcitationFields, Controller):
         if "wg" in c and jnp.size(self.ideal_Wf) and jnp.size(self.ideal_wg):
             V = V + affine_weight_lyapunov(c["Wf"], c["wg"], jnp.reshape(self.ideal_Wf, c["Wf"].shape),
                                            jnp.reshape(self.ideal_wg, c["wg"].shape), self.alpha1, self.alpha2)
-        if "W" in c and jnp.size(self.ideal_W):
-            V = V + 0.5 * weighted_sq(c["W"] - jnp.reshape(self.ideal_W, c["W"].shape), jnp.asarray(self.eta))
+        if "W" in c:
+            V = V + ideal_weight_term(self.ideal_W, c["W"], self.eta)
         return V

@@ -32,10 +32,10 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from neurotrack.controllers.base import Controller
+from neurotrack.controllers.base import Controller, norm
 from neurotrack.controllers.excitation import ExcitationFields
+from neurotrack.controllers.kanayama_outer import KanayamaOuterLoop
 from neurotrack.description import option, param, system
-from neurotrack.kinematic.kanayama import kanayama_commanded, kanayama_lyapunov
 from neurotrack.networks.dynamic import affine_control, affine_learning, affine_rate, affine_weight_lyapunov
 from neurotrack.networks.projection import check_projection, project_gain_rate
 from neurotrack.plants.diffdrive import DiffDrive, wheel_torques
@@ -49,7 +49,7 @@ ERRORS = ("identification", "global", "global-wf")
 
 @register("controller", "dnn-indirect")
 @system
-class DNNIndirect(ExcitationFields, Controller):
+class DNNIndirect(ExcitationFields, KanayamaOuterLoop, Controller):
     """Kanayama outer loop + dynamic-NN indirect adaptive velocity control with W_g projection (000)."""
 
     K1: float = param(3.0, key="gains.K1", check="nonneg", doc="Kanayama longitudinal gain, 1/s (chosen)")
@@ -65,7 +65,7 @@ class DNNIndirect(ExcitationFields, Controller):
     projection: bool = option(True, key="projection.enabled", doc="project the W_g rate (eq. 25–27)")
     w_min: Array = param(0.005, key="projection.w_min", check="positive", doc="|w_g,i| ≥ w_min")
     w_max: float = param(5.0, key="projection.w_max", check="positive", doc="‖W_g‖ ≤ w_max (paper's W_g = 5)")
-    barrier_rate: float = param(100.0, key="projection.barrier_rate",
+    barrier_rate: float = param(100.0, key="projection.barrier_rate", allow_inf=True,
                                 doc="k, 1/s: faces attract at rate k (inf: the exact projection)")
     error: str = option("identification", key="learning.error", choices=ERRORS, doc="E in the W laws")
     identification_time: float = param(0.0, check="nonneg", doc="open-loop excitation before closing, s")
@@ -74,19 +74,20 @@ class DNNIndirect(ExcitationFields, Controller):
 
     plant_kinds = ("diffdrive",)
     reference_keys = ("pose", "vel")
+    model_keys = ("wheel_radius", "half_axle")
 
     def validate(self, where: str) -> None:
         check_projection(self.wg0, self.w_min, self.w_max, self.barrier_rate, where)
 
-    def initial_state(self, plant: DiffDrive) -> dict[str, Array]:
-        return {"xhat": jnp.asarray(plant.nu0, float), "Wf": jnp.broadcast_to(jnp.asarray(self.Wf0, float), (2, 2)),
+    def check_model(self, where: str) -> None:
+        self.check_excitation(2, where)   # (force, moment)
+
+    def initial_state(self, y0: dict[str, Array]) -> dict[str, Array]:
+        return {"xhat": jnp.asarray(y0["nu"], float),  # x̂(0): the first measured velocity
+                "Wf": jnp.broadcast_to(jnp.asarray(self.Wf0, float), (2, 2)),
                 "wg": jnp.broadcast_to(jnp.asarray(self.wg0, float), (2,))}
 
-    def commanded(self, q: Array, nu: Array, ref: RefView) -> tuple[Array, Array, Array]:
-        """(v_c, v̇_c, e_p): x_r and ẋ_r of the DNN loop, v̇_c exact along q̇ = S(q)ν."""
-        return kanayama_commanded(q, nu, ref, self.K1, self.K2, self.K3)
-
-    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: DiffDrive
+    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView
              ) -> tuple[Array, dict[str, Array], dict[str, Array]]:
         q, x = y["q"], y["nu"]
         x_r, x_r_dot, e_p = self.commanded(q, x, ref)
@@ -106,17 +107,16 @@ class DNNIndirect(ExcitationFields, Controller):
             wg_dot = project_gain_rate(wg, raw, sign, self.w_min, self.w_max, self.barrier_rate)
         cdot = {"xhat": affine_rate(xhat, x, u, self.lam, Wf, wg, self.slope, self.zeta), "Wf": Wf_dot,
                 "wg": wg_dot}
-        # Geometry (r, L) is known to the controller; mass, inertia, friction, disturbance are not.
-        tau = wheel_torques(u, plant.wheel_radius, plant.half_axle)
+        # The model is the geometry (r, L); mass, inertia, friction and the disturbance are learned.
+        tau = wheel_torques(u, self.model.wheel_radius, self.model.half_axle)
         signals = {
             "v_c": x_r[0], "omega_c": x_r[1], "e1": e_p[0], "e2": e_p[1], "e3": e_p[2],
             "eid_v": e_id[0], "eid_omega": e_id[1], "et_v": e_t[0], "et_omega": e_t[1],
             "ec_v": e[0], "ec_omega": e[1], "xhat_v": xhat[0], "xhat_omega": xhat[1],
-            "norm_eid": jnp.sqrt(jnp.sum(e_id**2)), "norm_et": jnp.sqrt(jnp.sum(e_t**2)),
-            "norm_Wf": jnp.sqrt(jnp.sum(Wf**2)), "norm_Wg": jnp.sqrt(jnp.sum(wg**2)),
+            "norm_eid": norm(e_id), "norm_et": norm(e_t), "norm_Wf": norm(Wf), "norm_Wg": norm(wg),
             "wg_1": wg[0], "wg_2": wg[1], "force": u[0], "moment": u[1],
-            "proj_removed": jnp.sqrt(jnp.sum((raw - wg_dot) ** 2)),
-            "closed": jnp.where(identifying, 0.0, 1.0), "V_kin": kanayama_lyapunov(e_p, self.K2),
+            "proj_removed": norm(raw - wg_dot),
+            "closed": jnp.where(identifying, 0.0, 1.0), "V_kin": self.kinematic_lyapunov(e_p),
         }
         return tau, cdot, signals
 

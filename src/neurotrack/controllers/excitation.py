@@ -17,9 +17,11 @@ import dataclasses
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from neurotrack._ops.sincos import cos_sin
 from neurotrack.description import option, param
+from neurotrack.errors import ConfigError
 
 Array = jax.Array
 
@@ -59,6 +61,14 @@ class ExcitationFields:
     excitation_f_max: float = param(2.0, key="excitation.f_max", check="positive", doc="Hz")
     excitation_sweep_time: float = param(10.0, key="excitation.sweep_time", check="positive",
                                          doc="chirp sweep duration, s")
+
+    def check_excitation(self, n: int, where: str = "controller") -> None:
+        """Amplitude and offset are one value or one per input channel (``n`` of them)."""
+        for key, value in (("amplitude", self.excitation_amplitude), ("offset", self.excitation_offset)):
+            size = np.size(value)
+            if size not in (1, n):
+                raise ConfigError(f"{where}.excitation.{key}: expected 1 or {n} values (one per input channel), "
+                                  f"got {size}")
 
     def excitation(self, t: Array, n: int) -> Array:
         return excitation_signal(t, n, self.excitation_kind, self.excitation_amplitude, self.excitation_offset,

@@ -9,8 +9,9 @@
 
 Lyapunov candidate (Appendix A, in Fierro & Lewis' form):
 V = ½(e1² + e2²) + (1 − cos e3)/K2 + ½ e_cᵀ M̄ e_c [+ ½tr(W̃ᵀW̃)/F + ½tr(ṼᵀṼ)/G when ideal weights are
-given]. M̄ is the true inertia: a diagnostic, never used by the law. ``lyapunov_terms = "velocity"``
-keeps only the velocity-loop part V1 (F&L's eq. for the e_c dynamics).
+given]. M̄ is the true inertia: a diagnostic, never used by the law. The law's model of the robot is its
+geometry (r, L) alone; mass, inertia, friction and the disturbance are what the network learns.
+``lyapunov_terms = "velocity"`` keeps only the velocity-loop part V1 (F&L's eq. for the e_c dynamics).
 """
 
 from __future__ import annotations
@@ -18,10 +19,10 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from neurotrack.controllers.base import Controller, weighted_sq
+from neurotrack.controllers.base import Controller, ideal_weight_term, norm
+from neurotrack.controllers.kanayama_outer import KanayamaOuterLoop
 from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
-from neurotrack.kinematic.kanayama import kanayama_commanded, kanayama_lyapunov
 from neurotrack.networks.mlp import lewis_rates, mlp_forward
 from neurotrack.plants.diffdrive import DiffDrive, wheel_torques
 from neurotrack.references.base import RefView
@@ -32,12 +33,9 @@ Array = jax.Array
 
 @register("controller", "mlp-computed-torque")
 @system
-class MLPComputedTorque(Controller):
+class MLPComputedTorque(KanayamaOuterLoop, Controller):
     """Kanayama outer loop, 6-n-2 sigmoid MLP computed torque with Lewis' tuning laws (003)."""
 
-    K1: float = param(0.5, key="gains.K1", check="nonneg", doc="longitudinal gain, 1/s")
-    K2: float = param(2.0, key="gains.K2", check="positive", doc="lateral gain, 1/m^2")
-    K3: float = param(5.0, key="gains.K3", check="nonneg", doc="heading gain, 1/m")
     K4: float = param(0.5, key="gains.K4", check="nonneg", doc="velocity-loop gain (K4·I)")
     F: float = param(1e-3, key="gains.F", check="nonneg", doc="output-layer learning rate (F·I)")
     G: float = param(5e-3, key="gains.G", check="nonneg", doc="hidden-layer learning rate (G·I)")
@@ -58,6 +56,7 @@ class MLPComputedTorque(Controller):
 
     plant_kinds = ("diffdrive",)
     reference_keys = ("pose", "vel")
+    model_keys = ("wheel_radius", "half_axle")
     n_in = 6
 
     def validate(self, where: str) -> None:
@@ -72,7 +71,7 @@ class MLPComputedTorque(Controller):
                 raise ConfigError(f"{where}.{key}: expected shape {shape[0]}x{shape[1]}, got "
                                   f"{'x'.join(map(str, value.shape))}")
 
-    def initial_state(self, plant: DiffDrive) -> dict[str, Array]:
+    def initial_state(self, y0: dict[str, Array]) -> dict[str, Array]:
         if jnp.size(self.V0):
             V0 = jnp.asarray(self.V0, float)
         else:
@@ -81,11 +80,7 @@ class MLPComputedTorque(Controller):
         W0 = jnp.asarray(self.W0, float) if jnp.size(self.W0) else jnp.zeros((self.n_hidden, 2))
         return {"W": W0, "V": V0}
 
-    def commanded(self, q: Array, nu: Array, ref: RefView) -> tuple[Array, Array, Array]:
-        """(v_c, v̇_c, e_p): v̇_c is the exact rate along q̇ = S(q)ν and the reference's motion."""
-        return kanayama_commanded(q, nu, ref, self.K1, self.K2, self.K3)
-
-    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: DiffDrive
+    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView
              ) -> tuple[Array, dict[str, Array], dict[str, Array]]:
         q, nu = y["q"], y["nu"]
         v_c, v_c_dot, e_p = self.commanded(q, nu, ref)
@@ -94,16 +89,15 @@ class MLPComputedTorque(Controller):
         W, V = c["W"], c["V"]
         f_hat, s, ds = mlp_forward(W, V, x, self.slope)
         Wdot, Vdot = lewis_rates(W, V, x, e_c, s, ds, self.F, self.G, self.kappa, self.augmented)
-        z_norm = jnp.sqrt(jnp.sum(W**2) + jnp.sum(V**2))
+        z_norm = jnp.sqrt(jnp.sum(W**2) + jnp.sum(V**2))  # ‖Ẑ‖_F of blockdiag(Ŵ, V̂)
         gamma = -self.Kz * (z_norm + self.ZB) * e_c
         tau_bar = self.K4 * e_c + f_hat - gamma
-        # Geometry (r, L) is known to the controller; friction, mass and disturbance are not.
-        tau = wheel_torques(tau_bar, plant.wheel_radius, plant.half_axle)
+        tau = wheel_torques(tau_bar, self.model.wheel_radius, self.model.half_axle)
         signals = {
             "v_c": v_c[0], "omega_c": v_c[1], "ec_v": e_c[0], "ec_omega": e_c[1],
             "e1": e_p[0], "e2": e_p[1], "e3": e_p[2],
             "f_hat_v": f_hat[0], "f_hat_omega": f_hat[1],
-            "norm_W": jnp.sqrt(jnp.sum(W**2)), "norm_V": jnp.sqrt(jnp.sum(V**2)),
+            "norm_W": norm(W), "norm_V": norm(V),
         }
         return tau, {"W": Wdot, "V": Vdot}, signals
 
@@ -113,9 +107,5 @@ class MLPComputedTorque(Controller):
         e_c = v_c - nu
         V = 0.5 * (plant.mass * e_c[0] ** 2 + plant.inertia * e_c[1] ** 2)
         if self.lyapunov_terms == "full":
-            V = V + kanayama_lyapunov(e_p, self.K2)
-        if jnp.size(self.ideal_W):
-            V = V + 0.5 * weighted_sq(jnp.reshape(self.ideal_W, c["W"].shape) - c["W"], jnp.asarray(self.F))
-        if jnp.size(self.ideal_V):
-            V = V + 0.5 * weighted_sq(jnp.reshape(self.ideal_V, c["V"].shape) - c["V"], jnp.asarray(self.G))
-        return V
+            V = V + self.kinematic_lyapunov(e_p)
+        return V + ideal_weight_term(self.ideal_W, c["W"], self.F) + ideal_weight_term(self.ideal_V, c["V"], self.G)

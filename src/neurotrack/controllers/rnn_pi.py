@@ -17,6 +17,9 @@ uses matrices whose actuated rows act on the positions too: rows 3–4 of K_p = 
 K_i = [−k_i I, 0] (rows 1–2 zero: Ω⁺ discards them anyway). ``"matrix"`` takes K_p, K_i (4 × 4) as
 given. ‖Ŵ‖ is the Frobenius norm; L_φ = 1 for tanh.
 
+The law reads no parameter of the pendulum: the recurrent network is its only model
+(``model_keys`` is empty).
+
 *Lyapunov candidate* (eq. 21): V = ½‖e‖² + ½‖w‖² with w = K_i ∫e, plus ½‖W̃‖²/η when the ideal W* is
 given. The paper's proof assumes that the plant *is* the network up to an error decaying as
 ẇ_per = −w_per (its Hypothesis 1) and drops the cross term (1 + K_i) eᵀw of eq. (25), which vanishes
@@ -28,7 +31,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from neurotrack.controllers.base import Controller, weighted_sq
+from neurotrack.controllers.base import Controller, ideal_weight_term, norm
 from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.networks.dynamic import actuated_rows, rnn_learning, rnn_rate
@@ -85,9 +88,9 @@ class RNNPI(Controller):
             return self.Kp * jnp.eye(N), self.Ki * jnp.eye(N)
         return jnp.asarray(self.Kp, float), jnp.asarray(self.Ki, float)
 
-    def initial_state(self, plant: DoublePendulum) -> dict[str, Array]:
-        # The model starts on the plant (w_per(0) = 0), Ŵ(0) as given, ∫e(0) = 0.
-        return {"x": plant.initial_state(), "W": jnp.broadcast_to(jnp.asarray(self.W0, float), (N, N)),
+    def initial_state(self, y0: dict[str, Array]) -> dict[str, Array]:
+        # The neural model starts on the first measurement (w_per(0) = 0), Ŵ(0) as given, ∫e(0) = 0.
+        return {"x": jnp.asarray(y0["x"], float), "W": jnp.broadcast_to(jnp.asarray(self.W0, float), (N, N)),
                 "ie": jnp.zeros(N)}
 
     @staticmethod
@@ -106,7 +109,7 @@ class RNNPI(Controller):
                    + f_r - a * x_r - W @ jnp.tanh(x_r) - x_r + x_p)
         return actuated_rows(N, M).T @ bracket  # Ω⁺ = Ωᵀ for Ω = [0; I]
 
-    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: DoublePendulum
+    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView
              ) -> tuple[Array, dict[str, Array], dict[str, Array]]:
         x_p = y["x"]
         x_r, f_r = self.reference(ref)
@@ -116,10 +119,9 @@ class RNNPI(Controller):
         cdot = {"x": rnn_rate(x, x, u, self.lam, c["W"], actuated_rows(N, M)),
                 "W": rnn_learning(e, x, self.eta), "ie": e}
         w_per = x - x_p
-        signals = {f"xnn_{n}": x[i] for i, n in enumerate(plant.state_names)}
-        signals.update({f"ie_{n}": c["ie"][i] for i, n in enumerate(plant.state_names)})
-        signals.update({"norm_W": jnp.sqrt(jnp.sum(c["W"] ** 2)), "norm_e": jnp.sqrt(jnp.sum(e**2)),
-                        "norm_wper": jnp.sqrt(jnp.sum(w_per**2))})
+        signals = {f"xnn_{n}": x[i] for i, n in enumerate(DoublePendulum.state_names)}
+        signals.update({f"ie_{n}": c["ie"][i] for i, n in enumerate(DoublePendulum.state_names)})
+        signals.update({"norm_W": norm(c["W"]), "norm_e": norm(e), "norm_wper": norm(w_per)})
         return u, cdot, signals
 
     def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: DoublePendulum) -> Array:
@@ -127,7 +129,4 @@ class RNNPI(Controller):
         e = y["x"] - x_r
         _, Ki = self.gains()
         w = Ki @ c["ie"]
-        V = 0.5 * jnp.sum(e**2) + 0.5 * jnp.sum(w**2)
-        if jnp.size(self.ideal_W):
-            V = V + 0.5 * weighted_sq(jnp.reshape(self.ideal_W, (N, N)) - c["W"], jnp.asarray(self.eta))
-        return V
+        return 0.5 * jnp.sum(e**2) + 0.5 * jnp.sum(w**2) + ideal_weight_term(self.ideal_W, c["W"], self.eta)

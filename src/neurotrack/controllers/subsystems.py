@@ -36,6 +36,7 @@ class Subsystem:
     labels: Callable[[Plant], tuple[str, ...]]          # names of the network's states
     note: str
     defaults: dict[str, Any] = field(default_factory=dict)  # identifier settings that suit this plant
+    model_keys: tuple[str, ...] = ()                        # what ``to_plant`` reads of the model
     t_final: float = 60.0                                   # default length of the learning run, s
 
 
@@ -49,6 +50,7 @@ SUBSYSTEMS: dict[str, Subsystem] = {
         form="affine", state=lambda p, y: y["nu"], to_plant=_diffdrive_to_plant, size=lambda p: (2, 2),
         labels=lambda p: ("v", "omega"),
         note="velocity subsystem ν = (v, ω), input τ̄ = B̄τ (force, moment); g = M̄⁻¹ is diagonal",
+        model_keys=("wheel_radius", "half_axle"),
         defaults={"network": {"lam": [0.5, 1.0]}, "gains": {"alpha1": 4.0, "alpha2": 3.0},
                   "excitation": {"amplitude": [8.0, 3.0], "f_min": 0.2, "f_max": 2.0}}),
     "double-pendulum": Subsystem(

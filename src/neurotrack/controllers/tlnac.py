@@ -14,8 +14,9 @@ reference). The NN input is "selected heuristically" in the paper; the choice he
     accel       x = [ξ̃, ξ̃', ξ̈_d, 1]
     rate-accel  x = [ξ̃, ξ̃', ξ̇_d, ξ̈_d, 1]
 
-The controller knows the geometry (r, l1, l2) and the motor constants in the voltage map, nothing of
-masses, inertias, friction or δ. ``network.enabled = false`` keeps τ = K_v r + v (PD + robust term).
+The controller's model (``controller.model.*``) is the geometry (r, l1, l2) and the motor constants of
+the voltage map (K_a, r_e, R_a); it knows nothing of masses, inertias, friction or δ. ``network.enabled = false`` keeps
+τ = K_v r + v (PD + robust term).
 
 Lyapunov candidate (eq. 12): U = ½ rᵀ M r + ξ̃ᵀ K_p ξ̃ + ½ tr(W̃ᵀW̃)/Γ_W + ½ tr(ṼᵀṼ)/Γ_V, with the true M
 (a diagnostic) and the weight terms only where ideal weights are given (``lyapunov.ideal_W/V``, tests);
@@ -28,7 +29,7 @@ import jax
 import jax.numpy as jnp
 
 from neurotrack._ops.smallmat import mm
-from neurotrack.controllers.base import Controller, weighted_sq
+from neurotrack.controllers.base import Controller, ideal_weight_term, norm, unit_direction
 from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.kinematic.mecanum_ik import rotation, transpose_pinv
@@ -44,10 +45,7 @@ NN_INPUTS = ("rate", "accel", "rate-accel")
 
 def alpha(r: Array) -> Array:
     """α(r) = r/‖r‖, 0 at r = 0 (eq. 8); its jvp and grad are finite everywhere (no NaN at 0)."""
-    n2 = jnp.sum(r**2)
-    nonzero = n2 > 0.0
-    safe = jnp.where(nonzero, n2, 1.0)  # keeps the unused branch's derivative finite
-    return jnp.where(nonzero, r / jnp.sqrt(safe), jnp.zeros_like(r))
+    return unit_direction(r, 0.0)
 
 
 def desired_pose(ref: RefView) -> tuple[Array, Array, Array]:
@@ -94,9 +92,10 @@ def robust_term(r: Array, z_norm: Array, Kx: Array, Ky: Array, Kz: Array, ZB: Ar
     return Kx * a + (z_norm + ZB) * (Ky * a + Kz * r)
 
 
-def voltages(plant: Mecanum, theta: Array, tau: Array) -> Array:
-    """u = (R_a/(K_a r_e)) (Eᵀ)⁺ R(θ)ᵀ τ: the least-norm voltages producing τ through eq. (3)."""
-    return mm(transpose_pinv(plant.jacobian()), mm(rotation(theta).T, tau)) / plant.voltage_gain()
+def voltages(model: Mecanum, theta: Array, tau: Array) -> Array:
+    """u = (R_a/(K_a r_e)) (Eᵀ)⁺ R(θ)ᵀ τ: the least-norm voltages producing τ through eq. (3), by the
+    controller's model of the robot's geometry and motors."""
+    return mm(transpose_pinv(model.jacobian()), mm(rotation(theta).T, tau)) / model.voltage_gain()
 
 
 @register("controller", "tlnac")
@@ -124,6 +123,7 @@ class TLNAC(Controller):
 
     plant_kinds = ("mecanum",)
     reference_keys = ("pose",)
+    model_keys = ("wheel_radius", "l1", "l2", "K_a", "gear_ratio", "R_a")
 
     def validate(self, where: str) -> None:
         if self.n_hidden < 1:
@@ -140,7 +140,7 @@ class TLNAC(Controller):
     def Lam(self) -> Array:
         return self.Kp / self.Kv
 
-    def initial_state(self, plant: Mecanum) -> dict[str, Array]:
+    def initial_state(self, y0: dict[str, Array]) -> dict[str, Array]:
         shape = (nn_size(self.inputs), self.n_hidden)
         if jnp.size(self.V0):
             V0 = jnp.reshape(jnp.asarray(self.V0, float), shape)
@@ -163,7 +163,7 @@ class TLNAC(Controller):
             return jnp.zeros_like(W), jnp.zeros_like(V)
         return tlnac_rates(W, V, x, r, self.Gamma_W, self.Gamma_V, self.learn_V)
 
-    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Mecanum
+    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView
              ) -> tuple[Array, dict[str, Array], dict[str, Array]]:
         e, ed, r, x = self.errors(y, ref)
         W, V = c["W"], c["V"]
@@ -172,23 +172,17 @@ class TLNAC(Controller):
         z_norm = jnp.sqrt(jnp.sum(W**2) + jnp.sum(V**2))
         v = robust_term(r, z_norm, self.Kx, self.Ky, self.Kz, self.ZB)
         tau = f_hat + self.Kv * r + v                                                          # eq. (7a)
-        u = voltages(plant, y["xi"][2], tau)
+        u = voltages(self.model, y["xi"][2], tau)
         signals = {
             "r_x": r[0], "r_y": r[1], "r_theta": r[2],
             "tau_x": tau[0], "tau_y": tau[1], "tau_theta": tau[2],
             "f_hat_x": f_hat[0], "f_hat_y": f_hat[1], "f_hat_theta": f_hat[2],
-            "v_norm": jnp.sqrt(jnp.sum(v**2)),
-            "norm_W": jnp.sqrt(jnp.sum(W**2)), "norm_V": jnp.sqrt(jnp.sum(V**2)),
+            "v_norm": norm(v), "norm_W": norm(W), "norm_V": norm(V),
         }
         return u, {"W": Wdot, "V": Vdot}, signals
 
     def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Mecanum) -> Array:
         e, _, r, _ = self.errors(y, ref)
-        U = 0.5 * mm(r, mm(plant.mass_matrix(), r)) + self.Kp * jnp.sum(e * e)  # eq. (12)
-        if jnp.size(self.ideal_W):
-            Wt = jnp.reshape(jnp.asarray(self.ideal_W, float), c["W"].shape) - c["W"]
-            U = U + 0.5 * weighted_sq(Wt, jnp.asarray(self.Gamma_W))
-        if jnp.size(self.ideal_V) and self.learn_V:
-            Vt = jnp.reshape(jnp.asarray(self.ideal_V, float), c["V"].shape) - c["V"]
-            U = U + 0.5 * weighted_sq(Vt, jnp.asarray(self.Gamma_V))
-        return U
+        U = 0.5 * mm(r, mm(plant.mass_matrix(), r)) + self.Kp * jnp.sum(e * e)  # eq. (12), the true M
+        U = U + ideal_weight_term(self.ideal_W, c["W"], self.Gamma_W)
+        return U + ideal_weight_term(self.ideal_V, c["V"], self.Gamma_V) if self.learn_V else U

@@ -19,7 +19,8 @@ with the new values, truncates it to an integer (int16) and clips it. ``output-f
 output from the state before the update (the continuous-time reading). The firmware's period 0.1 is
 hard-coded in its updates (``firmware.dt``), independent of the actual sample time.
 
-Reads only the encoder speeds φ̇ and the reference; knows r, l1, l2 (the inverse kinematics).
+Reads only the encoder speeds φ̇ and the reference; its model (``controller.model.*``) is the geometry
+r, l1, l2 of the inverse kinematics.
 """
 
 from __future__ import annotations
@@ -27,7 +28,8 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from neurotrack.controllers.base import Controller
+from neurotrack.controllers.base import Controller, norm
+from neurotrack.controllers.tlnac import tanh_forward, tlnac_rates
 from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.kinematic.mecanum_ik import inverse_kinematics
@@ -40,10 +42,10 @@ Array = jax.Array
 FIRMWARE_V = ((0.0975, 0.2785), (0.5469, 0.9575), (0.9649, 0.1576))  # inputs × hidden (transposed .ino v)
 
 
-def desired_wheel_rates(ref: RefView, plant: Mecanum) -> Array:
-    """φ̇_d = E R(θ_d)ᵀ ξ̇_d, with ξ̇_d exact by forward mode through the reference."""
+def desired_wheel_rates(ref: RefView, model: Mecanum) -> Array:
+    """φ̇_d = E R(θ_d)ᵀ ξ̇_d by the model's geometry, with ξ̇_d exact by forward mode through the reference."""
     pose, pose_rate = ref.rate(lambda s: s["pose"])
-    return inverse_kinematics(pose[2], pose_rate, plant.wheel_radius, plant.l1, plant.l2)
+    return inverse_kinematics(pose[2], pose_rate, model.wheel_radius, model.l1, model.l2)
 
 
 @register("controller", "tlnac-wheels")
@@ -70,6 +72,7 @@ class TLNACWheels(Controller):
 
     plant_kinds = ("mecanum",)
     reference_keys = ("pose",)
+    model_keys = ("wheel_radius", "l1", "l2")
 
     def validate(self, where: str) -> None:
         if self.V0.shape[1] != self.n_hidden:
@@ -82,26 +85,28 @@ class TLNACWheels(Controller):
     def Lam(self) -> Array:
         return self.Kp / jnp.where(self.Kv > 0, self.Kv, 1.0)
 
-    def initial_state(self, plant: Mecanum) -> dict[str, Array]:
+    def initial_state(self, y0: dict[str, Array]) -> dict[str, Array]:
         V0 = jnp.asarray(self.V0, float)
         return {"phi_err": jnp.zeros(4), "W": jnp.zeros((4, self.n_hidden)),
                 "V": jnp.broadcast_to(V0, (4, *V0.shape))}
 
     def rates(self, W: Array, V: Array, X: Array, r: Array) -> tuple[Array, Array, Array]:
-        """(Φ̂, Ŵ', V̂') for all wheels at once; X is 4 × 3 (one x_i per row)."""
-        z = jnp.sum(V * X[:, :, None], axis=1)
-        phi = jnp.tanh(z)
-        dphi = 1.0 - phi**2
-        Wdot = self.Gamma_W * (phi - dphi * z) * r[:, None]
-        Vdot = (self.Gamma_V * (X[:, :, None] * (dphi * W * r[:, None])[:, None, :]) if self.learn_V
-                else jnp.zeros_like(V))
+        """(Φ̂, Ŵ', V̂') for all wheels at once: the task-space law's eq. (7b)–(7c) (``tlnac.tlnac_rates``)
+        applied to each wheel's one-output network; X is 4 × 3 (one x_i per row)."""
+
+        def wheel(W_i: Array, V_i: Array, x_i: Array, r_i: Array) -> tuple[Array, Array, Array]:
+            phi = tanh_forward(W_i[:, None], V_i, x_i)[1]
+            Wdot, Vdot = tlnac_rates(W_i[:, None], V_i, x_i, r_i[None], self.Gamma_W, self.Gamma_V, self.learn_V)
+            return phi, Wdot[:, 0], Vdot
+
+        phi, Wdot, Vdot = jax.vmap(wheel)(W, V, X, r)
         if not self.enabled:
             Wdot, Vdot = jnp.zeros_like(W), jnp.zeros_like(V)
         return phi, Wdot, Vdot
 
-    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Mecanum
+    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView
              ) -> tuple[Array, dict[str, Array], dict[str, Array]]:
-        wd = desired_wheel_rates(ref, plant)
+        wd = desired_wheel_rates(ref, self.model)
         e = wd - y["wheel_rates"]                                  # φ̃'_i, speed error
         first = self.order == "update-first"
         phi_err = c["phi_err"] + self.dt * e if first else c["phi_err"]
@@ -119,8 +124,8 @@ class TLNACWheels(Controller):
         signals.update({f"wd{i + 1}": wd[i] for i in range(4)})
         signals.update({f"r{i + 1}": r[i] for i in range(4)})
         signals.update({f"f{i + 1}": f[i] for i in range(4)})
-        signals["norm_W"] = jnp.sqrt(jnp.sum(c["W"] ** 2))
-        signals["norm_V"] = jnp.sqrt(jnp.sum(c["V"] ** 2))
+        signals["norm_W"] = norm(c["W"])
+        signals["norm_V"] = norm(c["V"])
         return u, {"phi_err": e, "W": Wdot, "V": Vdot}, signals
 
     def update(self, c: dict[str, Array], cdot: dict[str, Array], sample_time: float) -> dict[str, Array]:

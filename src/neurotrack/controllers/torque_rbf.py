@@ -12,7 +12,9 @@ V̇ = −e_cᵀK_De_c − δ‖e_c‖²/(‖e_c‖ + ε) + e_cᵀε_d: the signs
 Lyapunov argument (NOTES.md §2). The paper's τ_NN = (η+1)Ŵσ with ẇ_i = −η e_c σ_i is this law with
 Γ_w = η. ``network.enabled = false`` removes τ_NN as a whole (the RBF and the δ term), the paper's
 "without τ_NN" run (figs. 7–8); it is a traced leaf, so both runs share one compiled (vmappable)
-program. The controller knows r and b; M and C (i.e. p) only through p̂.
+program. The controller's model is its geometry (r, b) and the nominal p that p̂(0) is a fraction of
+(``controller.model.*``: the masses and inertias it believes); the true M and C reach it only through
+p̂'s adaptation.
 
 Lyapunov candidate: the velocity part above (the W̃ term only when ``lyapunov.ideal_W`` is given),
 plus V_p = ½‖e_p‖² of eq. (10) when ``lyapunov.terms = "full"``. V_p's rate has the cross terms
@@ -23,9 +25,8 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
-from neurotrack.controllers.base import Controller, weighted_sq
+from neurotrack.controllers.base import Controller, ideal_weight_term, norm, unit_direction, weighted_sq
 from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.kinematic.lyapunov_sinc import pose_error, pose_lyapunov, sinc_law, wheel_speeds
@@ -36,15 +37,6 @@ from neurotrack.references.base import RefView
 from neurotrack.registry import register
 
 Array = jax.Array
-
-
-def unit_direction(e: Array, eps: Array) -> Array:
-    """e/(‖e‖ + ε): the boundary-layer sign; with ε = 0 the exact e/‖e‖ (0 at e = 0)."""
-    sq = jnp.sum(e**2)
-    n = jnp.where(sq > 0, jnp.sqrt(jnp.where(sq > 0, sq, 1.0)), 0.0)  # ‖e‖ with a finite derivative at 0
-    denom = n + eps
-    safe = jnp.where(denom > 0, denom, 1.0)  # keeps 0/0 out of the value and its derivative
-    return jnp.where(denom > 0, e / safe, jnp.zeros_like(e))
 
 
 @register("controller", "torque-rbf")
@@ -80,6 +72,8 @@ class TorqueRBF(Controller):
 
     plant_kinds = ("diffdrive-wheels",)
     reference_keys = ("pose", "vel")
+    model_keys = ("wheel_radius", "half_axle", "com_offset", "mass_platform", "mass_wheel", "inertia_platform",
+                  "inertia_wheel", "inertia_motor")
 
     def validate(self, where: str) -> None:
         n = self.n_nodes
@@ -108,33 +102,32 @@ class TorqueRBF(Controller):
         return gaussian_rbf(e_c, self.rbf_centres(), self.rbf_widths())
 
     # -- laws ------------------------------------------------------------------------------------
-    def initial_state(self, plant: DiffDriveWheels) -> dict[str, Array]:
-        return {"p_hat": self.p0_fraction * plant.parameters(), "W": jnp.zeros((self.n_nodes, 2))}
+    def initial_state(self, y0: dict[str, Array]) -> dict[str, Array]:
+        """p̂(0) = fraction · p of the model (the paper's 0.6 p), Ŵ(0) = 0."""
+        return {"p_hat": self.p0_fraction * self.model.parameters(), "W": jnp.zeros((self.n_nodes, 2))}
 
-    def outer(self, q: Array, sample: dict[str, Array], plant: DiffDriveWheels
-              ) -> tuple[Array, tuple[Array, Array]]:
+    def outer(self, q: Array, sample: dict[str, Array]) -> tuple[Array, tuple[Array, Array]]:
         """w_c and (e_p, ν_c) of the outer loop, eq. (5), (7), (8)."""
         e_p = pose_error(q, sample["pose"])
         nu_c = sinc_law(e_p, sample["vel"], self.k1, self.k3)
-        return wheel_speeds(nu_c, plant.wheel_radius, plant.half_axle), (e_p, nu_c)
+        return wheel_speeds(nu_c, self.model.wheel_radius, self.model.half_axle), (e_p, nu_c)
 
-    def commanded(self, q: Array, w: Array, ref: RefView, plant: DiffDriveWheels
-                  ) -> tuple[Array, Array, Array, Array]:
+    def commanded(self, q: Array, w: Array, ref: RefView) -> tuple[Array, Array, Array, Array]:
         """(w_c, ẇ_c, e_p, ν_c): ẇ_c exact along q̇ = S(q)ν(w) and the reference's own motion."""
-        qdot = pose_rate(q[2], body_velocity(w, plant.wheel_radius, plant.half_axle))
-        (w_c, (e_p, nu_c)), (w_c_dot, _) = ref.rate(lambda q, s: self.outer(q, s, plant), (q,), (qdot,))
+        qdot = pose_rate(q[2], body_velocity(w, self.model.wheel_radius, self.model.half_axle))
+        (w_c, (e_p, nu_c)), (w_c_dot, _) = ref.rate(self.outer, (q,), (qdot,))
         return w_c, w_c_dot, e_p, nu_c
 
     def robust(self, e_c: Array) -> Array:
         eps = 0.0 if self.robust_mode == "sign" else self.eps
         return self.delta * unit_direction(e_c, eps)
 
-    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: DiffDriveWheels
+    def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView
              ) -> tuple[Array, dict[str, Array], dict[str, Array]]:
         q, w = y["q"], y["w"]
-        w_c, w_c_dot, e_p, nu_c = self.commanded(q, w, ref, plant)
+        w_c, w_c_dot, e_p, nu_c = self.commanded(q, w, ref)
         e_c = w - w_c
-        Y_c = regressor(w_c_dot, w_c, yaw_rate(w, plant.wheel_radius, plant.half_axle))
+        Y_c = regressor(w_c_dot, w_c, yaw_rate(w, self.model.wheel_radius, self.model.half_axle))
         p_hat, W = c["p_hat"], c["W"]
         phi = self.features(e_c)
         on = jnp.asarray(self.enabled, float)   # a leaf, not a Python branch: one program for both runs
@@ -144,11 +137,11 @@ class TorqueRBF(Controller):
         p_dot = -jnp.asarray(self.Gamma) * (Y_c.T @ e_c)
         signals = {
             "v_c": nu_c[0], "omega_c": nu_c[1], "w_c_right": w_c[0], "w_c_left": w_c[1],
-            "ec_right": e_c[0], "ec_left": e_c[1], "norm_ec": jnp.sqrt(jnp.sum(e_c**2)),
+            "ec_right": e_c[0], "ec_left": e_c[1], "norm_ec": norm(e_c),
             "e1": e_p[0], "e2": e_p[1], "e3": e_p[2],
             "tau_nn_r": tau_nn[0], "tau_nn_l": tau_nn[1],
             "p_hat1": p_hat[0], "p_hat2": p_hat[1], "p_hat3": p_hat[2],
-            "norm_p_hat": jnp.sqrt(jnp.sum(p_hat**2)), "norm_W": jnp.sqrt(jnp.sum(W**2)),
+            "norm_p_hat": norm(p_hat), "norm_W": norm(W),
             **self.weight_signals(W),
         }
         return tau, {"p_hat": p_dot, "W": W_dot}, signals
@@ -159,13 +152,11 @@ class TorqueRBF(Controller):
         return {f"w{j + 1}{sep}{k + 1}": W[j, k] for j in range(self.n_nodes) for k in range(2)}
 
     def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: DiffDriveWheels) -> Array:
-        w_c, (e_p, _) = self.outer(y["q"], ref.sample(), plant)   # no ẇ_c needed: a plain evaluation
+        w_c, (e_p, _) = self.outer(y["q"], ref.sample())   # no ẇ_c needed: a plain evaluation
         e_c = y["w"] - w_c
-        V = 0.5 * e_c @ (plant.mass_matrix() @ e_c)
+        V = 0.5 * e_c @ (plant.mass_matrix() @ e_c)          # the true M and p: a diagnostic
         V = V + 0.5 * weighted_sq(c["p_hat"] - plant.parameters(), jnp.asarray(self.Gamma))
-        if np.size(self.ideal_W):
-            W_err = c["W"] - jnp.reshape(jnp.asarray(self.ideal_W, float), c["W"].shape)
-            V = V + 0.5 * weighted_sq(W_err, jnp.asarray(self.Gamma_w))
+        V = V + ideal_weight_term(self.ideal_W, c["W"], self.Gamma_w)
         if self.lyapunov_terms == "full":
             V = V + pose_lyapunov(e_p)
         return V

@@ -32,17 +32,17 @@ def sinc(x: Array) -> Array:
     x2 = xs * xs
     series = 1.0 + x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 / 362880.0)))
     xl = jnp.where(small, 1.0, x)
-    return jnp.where(small, series, jnp.sin(xl) / xl)
+    return jnp.where(small, series, jnp.sin(xl) / xl)  # noqa: TID251 - libm on purpose, see sinc_law
 
 
 def sinc_law(e_p: Array, nu_r: Array, k1: Array, k3: Array) -> Array:
     """(v_c, ω_c) of eq. (8); bounded as e3 → 0 because sin(e3)/e3 → 1."""
-    # jnp.cos/sin here and in sinc, not sincos.cos_sin: with the polynomials in this law, the compiled
+    # jnp.cos/sin here and in sinc, not _ops.sincos.cos_sin: with the polynomials in this law, the compiled
     # controller step of wmr-torque-rbf took 60 µs instead of 12 per call from Python (XLA's CPU runtime
     # scheduled its kernels differently; measured, cause not pinned down) for 10 % faster batches.
     e1, e2, e3 = e_p
     v_r, w_r = nu_r
-    return jnp.stack([v_r * jnp.cos(e3) + k1 * e1, w_r + k3 * e3 + v_r * e2 * sinc(e3)])
+    return jnp.stack([v_r * jnp.cos(e3) + k1 * e1, w_r + k3 * e3 + v_r * e2 * sinc(e3)])  # noqa: TID251
 
 
 def wheel_speeds(nu: Array, r: Array, b: Array) -> Array:

@@ -37,4 +37,5 @@ def ring_centres(n: int, radius: float) -> Array:
     if n == 1:
         return jnp.zeros((1, 2))
     a = jnp.pi / 4.0 + 2.0 * jnp.pi * jnp.arange(n) / n
-    return radius * jnp.stack([jnp.cos(a), jnp.sin(a)], axis=1)
+    # loop-invariant geometry (XLA hoists it), and libm keeps the published centres' bits
+    return radius * jnp.stack([jnp.cos(a), jnp.sin(a)], axis=1)  # noqa: TID251

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from neurotrack._ops.sincos import cos_sin
 from neurotrack.description import option, param, system
@@ -79,7 +80,7 @@ class Line(PlanarPath):
         return jnp.asarray(self.start) + jnp.asarray(self.velocity) * t
 
     def validate(self, where: str) -> None:
-        if self.heading == "tangent" and float(jnp.linalg.norm(jnp.asarray(self.velocity))) == 0.0:
+        if self.heading == "tangent" and not np.any(np.asarray(self.velocity)):
             raise ConfigError(f"{where}.velocity: a tangent heading needs a non-zero velocity")
 
 

@@ -5,6 +5,12 @@ A scenario has ``name``, ``description``, optional ``notes`` (documented choices
 ``reference``. Setting a ``*.kind`` to a new kind resets that table to the new kind's defaults before
 the other overrides apply, so ``--set reference.kind=circle --set reference.radius=2`` works on any
 scenario.
+
+*Truth and belief.* ``plant`` is the simulated robot; the controller's model of it (``controller.model``)
+is filled from the scenario's *nominal* plant — its ``[plant]`` table as written, before any
+``plant.*`` override — with the parameters its law reads (``model_keys``), and ``controller.model.*``
+sets them apart. So ``--set plant.mass=13`` changes the robot and not what the controller believes;
+``--set controller.model.mass=13`` changes the belief.
 """
 
 from __future__ import annotations
@@ -19,13 +25,16 @@ from typing import Any
 import neurotrack.controllers  # noqa: F401  (importing the model packages registers their kinds)
 import neurotrack.plants  # noqa: F401
 import neurotrack.references  # noqa: F401
-from neurotrack.description import build, to_table
+from neurotrack.description import build, flatten_table, to_table
 from neurotrack.errors import ConfigError
+from neurotrack.host import configure
+from neurotrack.plants.base import Plant
 from neurotrack.registry import lookup
 from neurotrack.sim.closed_loop import ClosedLoop, SimSettings
 
 SECTIONS = ("sim", "plant", "controller", "reference")
 TOP_KEYS = ("name", "description", "notes", "variants", *SECTIONS)
+NOMINAL = "_nominal_plant"  # the [plant] table before plant.* overrides: what the controller's model starts from
 
 
 @dataclass(frozen=True)
@@ -102,32 +111,42 @@ def parse_override(text: str) -> tuple[str, Any]:
 
 
 def apply_overrides(doc: dict[str, Any], overrides: list[str] | list[tuple[str, Any]]) -> dict[str, Any]:
-    """A copy of ``doc`` with dotted overrides applied (kind changes first)."""
+    """A copy of ``doc`` with dotted overrides applied: kind changes first, then the nominal plant is kept
+    (for the controller's model, once: a later call keeps the first one), then the other overrides."""
     doc = copy.deepcopy(doc)
     pairs = [parse_override(o) if isinstance(o, str) else o for o in overrides]
-    pairs.sort(key=lambda kv: not kv[0].endswith(".kind"))
-    for key, value in pairs:
-        parts = key.split(".")
-        if parts[0] not in SECTIONS:
-            raise ConfigError(f"override '{key}': unknown section '{parts[0]}' (known: {', '.join(SECTIONS)})")
-        if len(parts) == 2 and parts[1] == "kind":
-            if doc.get(parts[0], {}).get("kind") != value:
-                doc[parts[0]] = {"kind": value}
-            continue
-        node = doc.setdefault(parts[0], {})
-        for p in parts[1:-1]:
-            nxt = node.setdefault(p, {})
-            if not isinstance(nxt, dict):
-                raise ConfigError(f"override '{key}': '{p}' is a value, not a table")
-            node = nxt
-        node[parts[-1]] = value
+    for key, value in [kv for kv in pairs if kv[0].endswith(".kind")]:
+        _set(doc, key, value)
+    if NOMINAL not in doc and isinstance(doc.get("plant"), dict):
+        doc[NOMINAL] = copy.deepcopy(doc["plant"])
+    for key, value in [kv for kv in pairs if not kv[0].endswith(".kind")]:
+        _set(doc, key, value)
     return doc
 
 
+def _set(doc: dict[str, Any], key: str, value: Any) -> None:
+    parts = key.split(".")
+    if parts[0] not in SECTIONS:
+        raise ConfigError(f"override '{key}': unknown section '{parts[0]}' (known: {', '.join(SECTIONS)})")
+    if len(parts) == 2 and parts[1] == "kind":
+        if doc.get(parts[0], {}).get("kind") != value:
+            doc[parts[0]] = {"kind": value}
+        return
+    node = doc.setdefault(parts[0], {})
+    for p in parts[1:-1]:
+        nxt = node.setdefault(p, {})
+        if not isinstance(nxt, dict):
+            raise ConfigError(f"override '{key}': '{p}' is a value, not a table")
+        node = nxt
+    node[parts[-1]] = value
+
+
 def build_scenario(doc: dict[str, Any], source: str = "scenario") -> Scenario:
-    """Validate a raw scenario table and build its closed loop."""
+    """Validate a raw scenario table and build its closed loop (the host settings first: building may start
+    JAX, and XLA reads its flags once, when it starts)."""
+    configure()
     for key in doc:
-        if key not in TOP_KEYS:
+        if key not in (*TOP_KEYS, NOMINAL):
             raise ConfigError(f"{source}: unknown top-level key '{key}' (known: {', '.join(TOP_KEYS)})")
     for sec in SECTIONS:
         if sec != "sim" and not isinstance(doc.get(sec), dict):
@@ -139,15 +158,22 @@ def build_scenario(doc: dict[str, Any], source: str = "scenario") -> Scenario:
         kind = doc[sec].get("kind")
         if kind is None:
             raise ConfigError(f"missing key '{sec}.kind'")
-        parts[sec] = build(lookup(sec, kind, f"{sec}.kind"), doc[sec], sec)
+        table = {k: v for k, v in doc[sec].items() if not (sec == "controller" and k == "model")}
+        parts[sec] = build(lookup(sec, kind, f"{sec}.kind"), table, sec)
     parts["sim"] = build(SimSettings, doc.get("sim", {}), "sim", ignore=())
     ctrl, plant = parts["controller"], parts["plant"]
     if ctrl.plant_kinds and plant.kind not in ctrl.plant_kinds:
         raise ConfigError(f"controller.kind: '{ctrl.kind}' does not fit plant '{plant.kind}' "
                           f"(it fits: {', '.join(ctrl.plant_kinds)})")
     _check_reference_fits(parts["reference"], plant, ctrl)
+    model_keys = ctrl.model_keys_for(plant.kind)
+    parts["controller"] = ctrl.with_model(_controller_model(plant, model_keys, doc.get(NOMINAL, doc["plant"]),
+                                                            doc["controller"].get("model", {})))
+    parts["controller"].check_model("controller")
     loop = ClosedLoop(**parts)
     table = {sec: to_table(parts[sec]) for sec in SECTIONS}
+    model_table = to_table(parts["controller"].model)
+    table["controller"]["model"] = {k: model_table[k] for k in model_keys}
     notes = doc.get("notes", {})
     if not isinstance(notes, dict):
         raise ConfigError(f"{source}: 'notes' must be a table of strings")
@@ -156,6 +182,22 @@ def build_scenario(doc: dict[str, Any], source: str = "scenario") -> Scenario:
         raise ConfigError(f"{source}: 'variants' must be a list of tables with a 'label'")
     return Scenario(name=str(doc.get("name", source)), description=str(doc.get("description", "")).strip(),
                     notes=notes, variants=variants, table=table, loop=loop)
+
+
+def _controller_model(plant: Plant, keys: tuple[str, ...], nominal: Any, given: Any) -> Plant:
+    """The controller's model: the nominal plant (the truth's class), with ``controller.model.*`` on top;
+    only the keys the law reads (``keys``) may be set."""
+    if not isinstance(given, dict):
+        raise ConfigError("controller.model: must be a table of the plant parameters the controller believes")
+    for key in flatten_table(given):
+        if key not in keys:
+            reads = ", ".join(keys) if keys else "nothing"
+            raise ConfigError(f"controller.model.{key}: not part of the controller's model of the plant "
+                              f"(it reads: {reads})")
+    base = nominal if isinstance(nominal, dict) and nominal.get("kind") == plant.kind else {"kind": plant.kind}
+    table = {k: v for k, v in base.items() if k != "kind"}
+    table.update(given)
+    return build(type(plant), table, "controller.model")
 
 
 def _check_reference_fits(ref: Any, plant: Any, ctrl: Any) -> None:

@@ -1,6 +1,8 @@
 """The closed loop: plant + controller + reference + run settings, one description, one state pytree.
 
-State: ``{"plant": x, "ctrl": controller pytree, "ref": reference state}``.
+State: ``{"plant": x, "ctrl": controller pytree, "ref": reference state}``. ``plant`` is the simulated
+truth; the controller holds its own model of it (``controller.model``) and reads the truth only through
+``plant.measure``. A loop built without a model hands the controller a copy of the plant as its model.
 """
 
 from __future__ import annotations
@@ -47,6 +49,10 @@ class SimSettings:
             self._ratio(self.sample_time, self.dt, f"{where}.sample_time", "dt")
         self._ratio(self.record_dt, self.base_dt, f"{where}.record_dt",
                     "sample_time" if self.mode == "sampled" else "dt")
+        simulated = self.n_records * self.steps_per_record * self.base_dt
+        if abs(simulated - self.t_final) > 1e-9 * max(self.t_final, 1.0):  # a run ends on a recorded instant
+            raise ConfigError(f"{where}.t_final: {self.t_final:g} s is not a whole number of record_dt = "
+                              f"{self.record_dt:g} s (the run would end at {simulated:g} s)")
         if self.mode != "sampled":
             for name in ("noise_std", "jitter"):
                 if float(getattr(self, name)) > 0:
@@ -90,8 +96,13 @@ class ClosedLoop:
     reference: Reference
     sim: SimSettings
 
+    def __post_init__(self) -> None:
+        if self.controller.model is None:  # a loop built by hand: the controller believes the plant as given
+            object.__setattr__(self, "controller", self.controller.with_model(self.plant))
+
     def initial_state(self) -> State:
-        s = {"plant": self.plant.initial_state(), "ctrl": self.controller.initial_state(self.plant),
+        x0 = self.plant.initial_state()
+        s = {"plant": x0, "ctrl": self.controller.initial_state(self.plant.measure(x0)),
              "ref": self.reference.initial_state()}
         if self.sim.mode == "sampled":  # the input on hold from the last period (latency jitter)
             s["hold"] = jnp.zeros(len(self.plant.input_names))
@@ -107,7 +118,7 @@ class ClosedLoop:
             y = jax.tree_util.tree_unflatten(treedef, [a + self.sim.noise_std * jax.random.normal(k, jnp.shape(a))
                                                        for a, k in zip(leaves, keys, strict=True)])
         rv = RefView(self.reference, s["ref"], t)
-        u, cdot, signals = self.controller.step(s["ctrl"], y, rv, self.plant)
+        u, cdot, signals = self.controller.step(s["ctrl"], y, rv)
         return self.plant.saturate(u), cdot, signals, rv
 
     def derivative(self, s: State, t: Array) -> tuple[State, Array, dict[str, Array]]:
@@ -117,8 +128,23 @@ class ClosedLoop:
         return sdot, u, signals
 
     def lyapunov(self, s: State, t: Array) -> Array:
+        """The controller's Lyapunov candidate, a diagnostic: handed the true plant (the law never is)."""
         y = self.plant.measure(s["plant"])
         return self.controller.lyapunov(s["ctrl"], y, RefView(self.reference, s["ref"], t), self.plant)
+
+    def signal_names(self) -> tuple[str, ...]:
+        """The names of the recorded signals (in the pytree order a result keeps them), known before the run:
+        the first record traced for its shapes only (``jax.eval_shape``: nothing is computed or compiled)."""
+
+        def first() -> dict[str, Array]:
+            s, t = self.initial_state(), jnp.zeros(())
+            if self.sim.mode == "sampled":
+                u, _, signals, _ = self.control(s, t)
+                return self.record(s, t, u, signals)
+            sdot, u, signals = self.derivative(s, t)
+            return self.record(s, t, u, signals, sdot)
+
+        return tuple(jax.eval_shape(first))
 
     def record(self, s: State, t: Array, u: Array, signals: dict[str, Array],
                sdot: State | None = None) -> dict[str, Array]:

@@ -19,6 +19,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from neurotrack.host import configure
 from neurotrack.sim.closed_loop import ClosedLoop, State
 from neurotrack.sim.integrate import rk4_step
 
@@ -134,8 +135,10 @@ def to_precision(tree: Any, precision: str) -> Any:
 def compiled(fn: Any, *args: Any, precision: str = "float64", wrap: Any = jax.jit) -> tuple[Any, float]:
     """AOT-compile ``wrap(fn)`` for ``args`` once per structure/shape: (executable, compile seconds).
 
-    A float32 program is traced with 64-bit types off, so every constant and intermediate is 32-bit.
+    A float32 program is traced with 64-bit types off, so every constant and intermediate is 32-bit, and a
+    float64 one with them on, whatever the interpreter's default (``jax_enable_x64``).
     """
+    configure()
     key = (fn, wrap, precision, _signature(args))
     if key in _COMPILED:
         return _COMPILED[key], 0.0
@@ -157,7 +160,8 @@ def _timed(fn: Any, loop: ClosedLoop, s0: State, layout: tuple[int, ...] = ()) -
     wrap = jax.pmap if len(layout) == 3 else jax.jit
     exe, t_compile = compiled(fn, *args, precision=precision, wrap=wrap)
     t0 = time.perf_counter()
-    out = jax.block_until_ready(exe(*args))
+    with jax.enable_x64(precision == "float64"):
+        out = jax.block_until_ready(exe(*args))
     wall = time.perf_counter() - t0  # the run; merging and conversion to float64 below are not timed
     if layout:
         out = jax.tree_util.tree_map(lambda a: _merge(a, len(layout))[:n], out)
@@ -173,6 +177,13 @@ def _initial(loop: ClosedLoop) -> State:
     return loop.initial_state()
 
 
+def _initial_float64(fn: Any, loops: ClosedLoop) -> State:
+    """The initial state(s) in float64, whatever the run's precision and the interpreter's default."""
+    configure()
+    with jax.enable_x64(True):
+        return fn(loops)
+
+
 # built once: a fresh jit(vmap(...)) per batch would retrace and recompile every call (≈ 0.5 s each)
 _initial_one = jax.jit(_initial)
 _initial_batch = jax.jit(jax.vmap(_initial))
@@ -181,7 +192,7 @@ _initial_batch = jax.jit(jax.vmap(_initial))
 def simulate(loop: ClosedLoop) -> RawRun:
     """One run, compiled once per loop structure. The initial state (seeded random weights too) is
     made in float64 whatever the run's precision, so a float32 run starts where the float64 one does."""
-    return _timed(run_loop, loop, _initial_one(loop))
+    return _timed(run_loop, loop, _initial_float64(_initial_one, loop))
 
 
 def _batched_run(loops: ClosedLoop, s0: State) -> dict[str, Any]:
@@ -212,7 +223,7 @@ def _merge(a: Any, lead: int) -> np.ndarray:
 
 
 def host_devices() -> int:
-    """CPU devices to split a batch over (one per core, see ``neurotrack/__init__``); 1 on accelerators."""
+    """CPU devices to split a batch over (one per core, see ``neurotrack.host``); 1 on accelerators."""
     return jax.local_device_count() if jax.default_backend() == "cpu" else 1
 
 
@@ -235,6 +246,6 @@ def batch_layout(n: int) -> tuple[int, ...]:
 def simulate_batch(loops: list[ClosedLoop] | ClosedLoop) -> RawRun:
     """N runs as one vmapped program, split over the CPU cores; ``loops`` is a list or a stacked description."""
     stacked = stack(loops) if isinstance(loops, list) else loops
-    s0 = _initial_batch(stacked)
+    s0 = _initial_float64(_initial_batch, stacked)
     n = np.shape(jax.tree_util.tree_leaves(s0)[0])[0]
     return _timed(_batched_run, stacked, s0, layout=batch_layout(n))

@@ -151,10 +151,10 @@ def replay_controller(loop: Any, log: ExperimentLog) -> np.ndarray:
 
     def one(c: Any, row: tuple[jax.Array, jax.Array]) -> tuple[Any, jax.Array]:
         t, w = row
-        u, cdot, signals = ctrl.step(c, {**y0, "wheel_rates": w}, RefView(ref, z, t), plant)
+        u, cdot, signals = ctrl.step(c, {**y0, "wheel_rates": w}, RefView(ref, z, t))
         return ctrl.update(c, cdot, T), jnp.stack([signals[f"pwm{i}"] for i in WHEELS])
 
-    _, pwm = jax.lax.scan(one, ctrl.initial_state(plant), (jnp.asarray(log.t), jnp.asarray(log.speeds)))
+    _, pwm = jax.lax.scan(one, ctrl.initial_state(y0), (jnp.asarray(log.t), jnp.asarray(log.speeds)))
     return np.asarray(pwm)
 
 

@@ -68,7 +68,7 @@ def _weights_overrides(final_ctrl: dict[str, Any], form: str) -> list[tuple[str,
 
 
 def _initial_overrides(sc: Any, form: str) -> list[tuple[str, Any]]:
-    c0 = sc.loop.controller.initial_state(sc.loop.plant)
+    c0 = sc.loop.initial_state()["ctrl"]
     return _weights_overrides(jax.tree_util.tree_map(np.asarray, c0), form)
 
 
@@ -101,7 +101,7 @@ def identify(name: str, overrides: list[str] | None = None, excitation: str | No
     ctrl = learn_sc.loop.controller
     if ctrl.kind != "dnn-identifier":
         raise ConfigError("controller.kind: identify runs the 'dnn-identifier' controller; do not override it")
-    form = ctrl.network_form(learn_sc.loop.plant)
+    form = ctrl.network_form()
     labels = sub.labels(learn_sc.loop.plant)
     # Full-shaped initial weights, so that the learning run and the held-out runs share one compile.
     learn_sc = build_scenario(apply_overrides(learn_doc, _initial_overrides(learn_sc, form)), source=name)

@@ -41,7 +41,7 @@ def test_rows_equal_one_by_one_runs(swept):
     plan = SweepPlan(manifest())
     rows = swept.rows
     assert rows["sample"].tolist() == list(range(SAMPLES))
-    assert rows["plant.mass"].nunique() == SAMPLES and rows["diverged"].sum() == 0
+    assert rows["plant.mass"].nunique() == SAMPLES and rows["run.diverged"].sum() == 0
     for i in range(SAMPLES):
         single = run_scenario(NAME, plan.override_strings(i))  # the user's way: neurotrack run NAME --set ...
         want = result_row(i, plan.values(i), single)
@@ -50,7 +50,7 @@ def test_rows_equal_one_by_one_runs(swept):
         for k, v in want.items():
             # the unbatched program rounds differently from the vmapped one, at ~1e-14
             assert got[k] == pytest.approx(v, rel=1e-10, abs=1e-12, nan_ok=True), (i, k)
-    assert rows["position_rms_steady"].std() > 1e-3  # the samples really differ
+    assert rows["position.rms_steady"].std() > 1e-3  # the samples really differ
 
 
 def test_replay_of_k_equals_its_row_exactly(swept):
@@ -72,9 +72,9 @@ def test_files_and_summary(swept):
     assert len(pd.read_csv(out / "runs.csv")) == SAMPLES
     summary = json.loads((out / "summary.json").read_text())
     assert summary["fraction_diverged"] == 0.0 and summary["samples"] == SAMPLES
-    assert list(summary["metrics"]) == ["position_rms_steady", "x.rms_steady", "y.rms_steady", "theta.rms_steady"]
-    pos = swept.rows["position_rms_steady"].to_numpy()
-    s = summary["metrics"]["position_rms_steady"]
+    assert list(summary["metrics"]) == ["position.rms_steady", "x.rms_steady", "y.rms_steady", "theta.rms_steady"]
+    pos = swept.rows["position.rms_steady"].to_numpy()
+    s = summary["metrics"]["position.rms_steady"]
     assert s["mean"] == pytest.approx(pos.mean()) and s["worst"] == pos.max()
     assert s["p50"] == pytest.approx(np.median(pos)) and s["std"] == pytest.approx(pos.std(ddof=1))
     assert s["cvar95"] == pos.max()  # 7 runs: the worst 5 % is the single worst run
@@ -126,12 +126,14 @@ def test_divergence_is_a_result_not_a_failure(swept, tmp_path):
     m = manifest(varies=[*VARIES, "sim.divergence_limit=choice(4.0, 1e6)"])
     res = run_sweep(m, tmp_path, plots=False)
     rows = res.rows
-    div = rows["diverged"].to_numpy()
+    div = rows["run.diverged"].to_numpy()
     limit = rows["sim.divergence_limit"].to_numpy()
     assert 0 < div.sum() < SAMPLES and np.array_equal(div, limit == 4.0)
+    t_div = rows["run.t_diverged"].to_numpy()
+    assert np.isfinite(t_div[div]).all() and np.isnan(t_div[~div]).all()
     assert res.summary["fraction_diverged"] == pytest.approx(div.mean())
     assert res.summary["diverged_samples"] == rows.loc[div, "sample"].tolist()
     assert res.summary["worst"]["sample"] in res.summary["diverged_samples"]
-    ok = rows.loc[~div, "position_rms_steady"]
-    assert res.summary["metrics"]["position_rms_steady"]["n"] == len(ok)
-    assert res.summary["metrics"]["position_rms_steady"]["worst"] == ok.max()
+    ok = rows.loc[~div, "position.rms_steady"]
+    assert res.summary["metrics"]["position.rms_steady"]["n"] == len(ok)
+    assert res.summary["metrics"]["position.rms_steady"]["worst"] == ok.max()

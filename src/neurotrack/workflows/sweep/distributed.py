@@ -8,8 +8,8 @@ network path rather than a mock. Ray would add a large runtime for no gain here,
 ``concurrent.futures`` stops at one machine.
 
 How: each missing chunk is one task, ``compute_chunk(manifest, index)`` – a top-level function of
-plain data, so it pickles by reference and the worker imports neurotrack itself (which also puts JAX
-in float64 there). Each worker compiles the chunk program once and reuses it for every chunk it gets.
+plain data, so it pickles by reference and the worker imports neurotrack itself (each run traces in
+its own precision there as here). Each worker compiles the chunk program once and reuses it for every chunk it gets.
 The client receives rows with ``as_completed`` and writes each chunk's file at once, so the chunks
 finished before an interruption survive it, exactly as in-process. A worker whose neurotrack resolves
 the scenario differently (another version) is caught by the manifest's scenario hash. Rows equal the
@@ -30,12 +30,10 @@ WORKER_TIMEOUT_S = 60
 
 
 def worker_report() -> dict[str, Any]:
-    """What a worker runs: its neurotrack version and whether JAX is in float64 there."""
-    import jax
-
+    """What a worker runs: its neurotrack version (each run chooses its own precision, so that is all)."""
     import neurotrack
 
-    return {"neurotrack": neurotrack.__version__, "x64": bool(jax.config.jax_enable_x64)}
+    return {"neurotrack": neurotrack.__version__}
 
 
 def chunks_on_cluster(address: str, manifest: dict[str, Any], missing: list[int]) -> Iterator[tuple[int, list]]:
@@ -85,6 +83,6 @@ def _check_workers(client: Any, address: str) -> None:
     import neurotrack
 
     for worker, rep in reports.items():
-        if rep["neurotrack"] != neurotrack.__version__ or not rep["x64"]:
-            raise NeurotrackError(f"--scheduler {address}: worker {worker} has neurotrack {rep['neurotrack']} "
-                                  f"(x64 {rep['x64']}), this client {neurotrack.__version__} (x64 True)")
+        if rep["neurotrack"] != neurotrack.__version__:
+            raise NeurotrackError(f"--scheduler {address}: worker {worker} has neurotrack {rep['neurotrack']}, "
+                                  f"this client {neurotrack.__version__}")

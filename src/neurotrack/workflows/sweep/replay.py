@@ -20,7 +20,7 @@ import pandas as pd
 from neurotrack.errors import ConfigError
 from neurotrack.results import Result
 from neurotrack.workflows.sweep.chunks import replay_result
-from neurotrack.workflows.sweep.rows import result_row
+from neurotrack.workflows.sweep.rows import SAMPLE, result_row
 from neurotrack.workflows.sweep.sampling import SweepPlan
 from neurotrack.workflows.sweep.store import SweepStore
 
@@ -71,7 +71,7 @@ def _stored_row(store: SweepStore, plan: SweepPlan, k: int) -> dict[str, Any] | 
     if not path.exists():
         return None
     df = pd.read_parquet(path)
-    hit = df[df["sample"] == k]
+    hit = df[df[SAMPLE] == k]
     return None if hit.empty else {c: _plain(v) for c, v in hit.iloc[0].items()}
 
 

@@ -4,7 +4,7 @@
     OUT/chunks/chunk-NNNNN.parquet   the rows of chunk N, written to a temporary name and renamed, so
                                  a file that exists is complete: a killed sweep loses only the chunks
                                  in flight, and a rerun skips every file on disk without rewriting it
-    OUT/runs.parquet, runs.csv   every row, sorted by sample
+    OUT/runs.parquet, runs.csv   every row, sorted by sample (columns: ``workflows.sweep.rows``)
     OUT/.lock                    held (flock) while a sweep writes here; released when it dies
 
 Two sweeps cannot write one directory at once: the second gets a clear error.

@@ -5,7 +5,8 @@ and are not comparable); divergence is its own number, ``fraction_diverged``. ``
 standard deviation (ddof = 1); p5/p50/p95 are linear-interpolated percentiles; ``worst`` the largest
 value; ``cvar95`` the mean of the worst 5 % (the ⌈0.05·n⌉ largest values, at least one).
 The worst sample, replayed for the worst-case figures, is the earliest-diverging run if any diverged,
-else the run with the largest value of the first judged column (position_rms_steady when it exists).
+else the run with the largest value of the first judged column (position.rms_steady when it exists).
+Columns are those of ``neurotrack.result_set`` (``run.diverged``, ``run.t_diverged``, ...).
 """
 
 from __future__ import annotations
@@ -18,7 +19,8 @@ import numpy as np
 import pandas as pd
 from rich.table import Table
 
-from neurotrack.workflows.sweep.rows import steady_columns
+from neurotrack.result_set import DIVERGED, T_DIVERGED
+from neurotrack.workflows.sweep.rows import SAMPLE, steady_columns
 
 STATS = ("mean", "std", "p5", "p50", "p95", "worst", "cvar95")
 
@@ -36,24 +38,24 @@ def column_stats(values: np.ndarray) -> dict[str, float]:
 
 def summarize(df: pd.DataFrame, scenario: str) -> dict[str, Any]:
     """The summary.json document of a finished sweep's rows."""
-    ok = ~df["diverged"].to_numpy(bool)
+    ok = ~df[DIVERGED].to_numpy(bool)
     cols = steady_columns(list(df.columns))
     metrics = {}
     for c in cols:
         stats = column_stats(df.loc[ok, c].to_numpy(float))
         finite = df.loc[ok, c].dropna()
-        stats["worst_sample"] = int(df.loc[finite.idxmax(), "sample"]) if len(finite) else None
+        stats["worst_sample"] = int(df.loc[finite.idxmax(), SAMPLE]) if len(finite) else None
         metrics[c] = stats
-    diverged = df.loc[~ok, ["sample", "t_diverged"]].sort_values(["t_diverged", "sample"])
+    diverged = df.loc[~ok, [SAMPLE, T_DIVERGED]].sort_values([T_DIVERGED, SAMPLE])
     if len(diverged):
-        worst = {"sample": int(diverged["sample"].iloc[0]),
-                 "why": f"diverged first, at t = {diverged['t_diverged'].iloc[0]:.4g} s"}
+        worst = {"sample": int(diverged[SAMPLE].iloc[0]),
+                 "why": f"diverged first, at t = {diverged[T_DIVERGED].iloc[0]:.4g} s"}
     elif cols and metrics[cols[0]]["worst_sample"] is not None:
         worst = {"sample": metrics[cols[0]]["worst_sample"], "why": f"largest {cols[0]}"}
     else:
         worst = None
     return {"scenario": scenario, "samples": len(df), "n_diverged": int((~ok).sum()),
-            "fraction_diverged": float((~ok).mean()), "diverged_samples": diverged["sample"].astype(int).tolist(),
+            "fraction_diverged": float((~ok).mean()), "diverged_samples": diverged[SAMPLE].astype(int).tolist(),
             "metrics": metrics, "worst": worst}
 
 
@@ -83,7 +85,7 @@ def plot_histograms(df: pd.DataFrame, summary: dict[str, Any], out: Path) -> Pat
     from neurotrack.plotting import plt  # the headless backend, selected there
 
     cols = list(summary["metrics"])
-    ok = ~df["diverged"].to_numpy(bool)
+    ok = ~df[DIVERGED].to_numpy(bool)
     fig, axes = plt.subplots(len(cols), 1, figsize=(6.5, 2.2 * len(cols) + 0.6), squeeze=False)
     for ax, c in zip(axes[:, 0], cols, strict=True):
         v = df.loc[ok, c].to_numpy(float)

@@ -7,8 +7,10 @@ The field metadata says which is which (``sim.noise_std``, ``sim.jitter``, ``sim
 ``sim.divergence_limit`` are parameters and may vary); as a second line, sample 0 must have the base
 scenario's pytree structure and leaf shapes. Unknown keys and bad values are found by building the
 base scenario with each spec's sample-0 value (every value of a ``choice``), so the error names the
-spec. Values outside a checked field's range (``check="positive"`` or ``"nonneg"``) are found for
-every sample up front: bounded distributions by their support, ``normal`` by drawing every sample.
+spec. ``controller.model.*`` (the controller's belief) varies like the plant parameter it mirrors, so a
+sweep can vary the truth, the belief, or both. Values outside a checked field's range (``check="positive"``
+or ``"nonneg"``) are found for every sample up front: bounded distributions by their support, ``normal`` by
+drawing every sample.
 """
 
 from __future__ import annotations
@@ -17,14 +19,12 @@ import copy
 import dataclasses
 from typing import Any
 
-import jax
-import numpy as np
-
 from neurotrack.description import config_key
 from neurotrack.errors import ConfigError
 from neurotrack.registry import lookup
 from neurotrack.scenarios.loader import SECTIONS, Scenario
 from neurotrack.sim.closed_loop import SimSettings
+from neurotrack.sim.structure import program_signature
 from neurotrack.workflows.sweep.sampling import SweepPlan, current_value, set_element
 from neurotrack.workflows.sweep.spec import VarySpec
 
@@ -57,9 +57,8 @@ def _build_one(plan: SweepPlan, v: VarySpec, value: Any) -> None:
 
 
 def signature(sc: Scenario) -> Any:
-    """What must agree across a batch: the loop's pytree structure (static options) and leaf shapes."""
-    leaves, treedef = jax.tree_util.tree_flatten(sc.loop)
-    return treedef, tuple((np.shape(x), np.asarray(x).dtype.kind) for x in leaves)
+    """What must agree across a batch: the loop's compiled-program signature."""
+    return program_signature(sc.loop)
 
 
 def _check_duplicates(varies: list[VarySpec]) -> None:
@@ -80,6 +79,8 @@ def _field_or_static(base: Scenario, v: VarySpec) -> dataclasses.Field | None:
         raise ConfigError(f"--vary '{v.text}': unknown section '{section}' (known: {', '.join(SECTIONS)})")
     if rest == "kind":
         raise _static(v, "it picks the class, and so the whole compiled program")
+    if section == "controller" and rest.startswith("model."):  # the controller's belief: a plant parameter
+        section, rest = "plant", rest.removeprefix("model.")
     cls = SimSettings if section == "sim" else lookup(section, base.table[section]["kind"], f"{section}.kind")
     for f in dataclasses.fields(cls):
         if f.init and config_key(f) == rest:

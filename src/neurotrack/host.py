@@ -1,0 +1,105 @@
+"""Host settings for running closed loops, applied by the engine before its first compile, never on import.
+
+* one XLA CPU device per core, so a batch of robots splits over the cores (``NEUROTRACK_HOST_DEVICES``
+  sets the count; 1 opts out);
+* XLA CPU's small-while-loop bound raised: a closed loop is a long loop over a few hundred bytes of state,
+  and XLA's CPU runtime dispatches every fused kernel of a loop body separately (≈ 40 ns each, 72 per RK4
+  step of the first paper) unless the loop is "small", when it compiles the whole loop into one function.
+  Its default bound (1 KiB accessed) leaves our loops out; raising it made a 60 s, 1 ms run 3.4x faster
+  with bit-identical results;
+* a persistent compilation cache (JAX's own): compiled programs are kept on disk, so a second process
+  running the same scenario loads its executable instead of compiling it again (tracing and lowering
+  still happen; results are bit-identical, it is the same executable). The directory is
+  ``$NEUROTRACK_CACHE_DIR``, else ``$XDG_CACHE_HOME/neurotrack/jax``, else ``~/.cache/neurotrack/jax``;
+  ``NEUROTRACK_NO_CACHE=1`` turns it off, and a cache the user configured already
+  (``jax_compilation_cache_dir`` set) is left as it is. Every program is kept, however quick its compile.
+  A directory that cannot be created means no cache, with a one-line warning. JAX's key covers the
+  program, jaxlib, the XLA flags and the devices, so stale entries are never used; the directory can be
+  deleted at any time.
+
+The first two are XLA flags, read once when JAX starts its CPU backend: ``configure()`` sets them if JAX
+has not started yet, and otherwise warns once, in one line, that they could not be applied (runs stay
+correct, only slower); the cache is applied either way. Arithmetic precision is not a host setting: each
+run traces in its own precision (``sim.precision``), so importing or running neurotrack never turns on
+64-bit types globally.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from collections.abc import Mapping
+from pathlib import Path
+
+SMALL_LOOP_FLAG = "--xla_backend_extra_options=xla_cpu_small_while_loop_byte_threshold=100000000"
+DEVICES_FLAG = "--xla_force_host_platform_device_count"
+CACHE_DIR_ENV = "NEUROTRACK_CACHE_DIR"
+NO_CACHE_ENV = "NEUROTRACK_NO_CACHE"
+
+_configured = False
+
+
+def wanted_flags(environ: Mapping[str, str] = os.environ) -> list[str]:
+    """The XLA flags neurotrack runs best with, less those the caller already chose."""
+    have = environ.get("XLA_FLAGS", "")
+    flags = []
+    if DEVICES_FLAG not in have:
+        flags.append(f"{DEVICES_FLAG}={environ.get('NEUROTRACK_HOST_DEVICES', str(os.cpu_count() or 1))}")
+    if "xla_backend_extra_options" not in have:
+        flags.append(SMALL_LOOP_FLAG)
+    return flags
+
+
+def cache_dir(environ: Mapping[str, str] = os.environ) -> Path | None:
+    """Where compiled programs are kept, or None when ``NEUROTRACK_NO_CACHE`` turns the cache off."""
+    if environ.get(NO_CACHE_ENV, "").strip().lower() not in ("", "0", "false", "no"):
+        return None
+    if environ.get(CACHE_DIR_ENV):
+        return Path(environ[CACHE_DIR_ENV]).expanduser()
+    base = Path(environ["XDG_CACHE_HOME"]) if environ.get("XDG_CACHE_HOME") else Path.home() / ".cache"
+    return base / "neurotrack" / "jax"
+
+
+def _apply_flags() -> None:
+    """The XLA flags into ``XLA_FLAGS`` before JAX starts; a one-line warning if it has started."""
+    flags = wanted_flags()
+    if not flags:
+        return
+    from jax._src import xla_bridge
+
+    if xla_bridge.backends_are_initialized():
+        warnings.warn(f"neurotrack: JAX started before neurotrack.configure(); runs work but without "
+                      f"{' '.join(flags)} (batches on one core, loops dispatched kernel by kernel): set XLA_FLAGS "
+                      "or call neurotrack.configure() before using JAX", RuntimeWarning, stacklevel=3)
+        return
+    os.environ["XLA_FLAGS"] = " ".join([os.environ.get("XLA_FLAGS", ""), *flags]).strip()
+
+
+def _apply_cache() -> None:
+    """JAX's persistent compilation cache in ``cache_dir()``, keeping every program (see the module doc)."""
+    import jax
+
+    path = cache_dir()
+    if path is None or jax.config.jax_compilation_cache_dir is not None:
+        return
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+        if not os.access(path, os.W_OK | os.X_OK):
+            raise PermissionError(f"'{path}' is not writable")
+    except OSError as exc:
+        warnings.warn(f"neurotrack: no compilation cache, cannot use {path} ({exc}); set {CACHE_DIR_ENV} "
+                      f"or {NO_CACHE_ENV}=1", RuntimeWarning, stacklevel=3)
+        return
+    jax.config.update("jax_compilation_cache_dir", str(path))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    jax.config.update("jax_persistent_cache_min_entry_size_bytes", -1)
+
+
+def configure() -> None:
+    """Apply the host settings once per process (idempotent; cheap to call before every run)."""
+    global _configured
+    if _configured:
+        return
+    _configured = True
+    _apply_flags()
+    _apply_cache()
