@@ -12,11 +12,11 @@ SRC = Path(neurotrack.__file__).parent
 
 # lowest first; a module may import from its own layer or below
 LAYERS = [
-    ("numerics", ("_ops", "_autoload", "errors", "textsplit", "host", "description", "registry")),
+    ("numerics", ("_ops", "_autoload", "errors", "textsplit", "host", "interrupts", "description", "registry")),
     ("models", ("references", "kinematic", "networks", "plants", "controllers")),
     ("engine", ("sim",)),
     ("scenarios", ("scenarios",)),
-    ("core", ("metrics", "results", "result_set", "plotting", "runner", "api")),
+    ("core", ("metrics", "results", "result_set", "plotting", "runner", "outdir")),
     ("workflows", ("workflows",)),
     ("commands", ("commands", "cli")),
 ]

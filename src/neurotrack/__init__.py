@@ -13,13 +13,26 @@ engine calls before JAX starts (call it yourself first if your program starts JA
 neurotrack), and each run chooses its own precision (``sim.precision``).
 """
 
+import importlib
+from typing import Any
+
 from neurotrack.host import configure
-from neurotrack.result_set import ResultSet
-from neurotrack.results import Result
-from neurotrack.runner import run_batch, run_scenario
-from neurotrack.scenarios import Scenario, list_scenarios, load_scenario
 
 __version__ = "0.1.0"
 
-__all__ = ["Result", "ResultSet", "Scenario", "__version__", "configure", "list_scenarios", "load_scenario",
-           "run_batch", "run_scenario"]
+# The core API loads on first use, so that ``import neurotrack`` (and the command line's start) stays light.
+_API = {"Result": "neurotrack.results", "ResultSet": "neurotrack.result_set", "Scenario": "neurotrack.scenarios",
+        "list_scenarios": "neurotrack.scenarios", "load_scenario": "neurotrack.scenarios",
+        "run_batch": "neurotrack.runner", "run_scenario": "neurotrack.runner"}
+
+__all__ = ["__version__", "configure", *_API]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _API:
+        return getattr(importlib.import_module(_API[name]), name)
+    raise AttributeError(f"module 'neurotrack' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_API])

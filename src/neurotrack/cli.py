@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import signal
 import sys
 from pathlib import Path
 from typing import Annotated
@@ -40,13 +41,15 @@ def run(name: str, set_: SetOpt = None,
         no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the PNG figures")] = False) -> None:
     """Run a scenario, print its metrics, write results into --out."""
     from neurotrack.commands._console import print_run
+    from neurotrack.outdir import output_dir
     from neurotrack.runner import run_scenario
 
-    result = run_scenario(name, set_ or [])
-    metrics = result.metrics()
-    print_run(metrics)
+    with output_dir(out) as tmp:  # --out checked and locked before the run, written whole or not at all
+        result = run_scenario(name, set_ or [])
+        print_run(result.metrics())
+        if tmp is not None:
+            result.save(tmp, plots=not no_plots)
     if out is not None:
-        result.save(out, plots=not no_plots)
         typer.echo(f"wrote {out}/")
     if result.diverged:
         raise typer.Exit(3)
@@ -62,24 +65,45 @@ _register_commands()
 
 
 def main() -> None:
-    """Entry point: user errors become one line on stderr and their exit code, never a traceback.
+    """Entry point: user errors become one line on stderr and their exit code, never a traceback; Ctrl-C is
+    one line, exit 130, and no output directory half-written.
 
     The command line owns its process, so it applies the host settings before JAX starts and computes in
     float64 outside the compiled runs too (log replays, peers in the benchmark)."""
-    import jax
+    from neurotrack import interrupts
 
-    from neurotrack.host import configure
-
-    configure()
-    jax.config.update("jax_enable_x64", True)
+    signal.signal(signal.SIGINT, _interrupted)  # first: a Ctrl-C from here on is one line and exit 130
+    code: int | str | None = 0
     try:
+        import jax
+
+        from neurotrack.host import configure
+
+        configure()
+        jax.config.update("jax_enable_x64", True)
         app()
+    except SystemExit as exc:  # how click ends every command
+        code = exc.code
     except NeurotrackError as exc:
         typer.echo(f"error: {exc}", err=True)
-        sys.exit(exc.exit_code)
+        code = exc.exit_code
     except KeyboardInterrupt:
+        code = 130
+    finally:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # the work is done or undone: a late Ctrl-C changes nothing
+    sys.exit(130 if interrupts.pending() else code)
+
+
+def _interrupted(signum: int, frame: object) -> None:
+    """Say so once, then unwind: output directories remove what they had not finished (exit 130)."""
+    from neurotrack import interrupts
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C while unwinding changes nothing
+    if not interrupts.pending():
+        interrupts.mark()
         typer.echo("interrupted", err=True)
-        sys.exit(130)
+    if not interrupts.in_gc_callback(frame):  # Python would print and swallow it there: the next safe point raises
+        raise KeyboardInterrupt
 
 
 if __name__ == "__main__":

@@ -53,13 +53,16 @@ def print_comparison(comp: Any) -> None:
 def compare_cmd(name: str, variant: VariantOpt = None, set_: SetOpt = None, out: OutOpt = None,
                 no_plots: NoPlotsOpt = False) -> None:
     """Run labelled variants of a scenario side by side (one vmapped batch when their shapes agree)."""
+    from neurotrack.outdir import output_dir
     from neurotrack.workflows.compare import compare, parse_variant
 
     variants = [parse_variant(v) for v in variant or []]
-    comp = compare(name, variants or None, set_ or [])
-    print_comparison(comp)
+    with output_dir(out) as tmp:
+        comp = compare(name, variants or None, set_ or [])
+        print_comparison(comp)
+        if tmp is not None:
+            comp.save(tmp, plots=not no_plots)
     if out is not None:
-        comp.save(out, plots=not no_plots)
         typer.echo(f"wrote {out}/")
     if comp.diverged:
         raise typer.Exit(3)

@@ -8,8 +8,6 @@ from typing import Annotated, Any
 
 import typer
 
-from neurotrack.controllers.excitation import KINDS
-
 
 def _table(report: dict[str, Any]) -> Any:
     from rich.table import Table
@@ -31,7 +29,7 @@ def register(app: typer.Typer) -> None:
     def identify(
         name: str,
         set_: Annotated[list[str] | None, typer.Option("--set", help="dotted override KEY=VALUE (repeatable)")] = None,
-        excitation: Annotated[str | None, typer.Option(help=f"excitation kind: {' | '.join(KINDS)}")] = None,
+        excitation: Annotated[str | None, typer.Option(help="excitation kind: sines | chirp")] = None,
         amplitude: Annotated[list[float] | None, typer.Option(help="amplitude per input channel (repeatable)")] = None,
         seed: Annotated[int | None, typer.Option(help="seed of the excitation (held-out: seed + 1)")] = None,
         t_final: Annotated[float | None, typer.Option(help="duration of the learning run, s")] = None,
@@ -41,19 +39,24 @@ def register(app: typer.Typer) -> None:
         """Excite the scenario's plant open loop and identify its subsystem by a dynamic NN online:
         identification error over time and a held-out prediction error with the weights frozen."""
         from neurotrack.commands._console import console
+        from neurotrack.controllers.excitation import KINDS
         from neurotrack.errors import ConfigError
         from neurotrack.workflows.identify import falling
         from neurotrack.workflows.identify import identify as run_identify
 
         if excitation is not None and excitation not in KINDS:
             raise ConfigError(f"--excitation: {excitation!r} is not one of {', '.join(KINDS)}")
-        report, learned = run_identify(name, set_ or [], excitation, amplitude, seed, t_final)
-        console.print(_table(report))
-        ident = report["identification"]
-        verdict = "falls" if falling(report) else "does NOT fall"
-        console.print(f"‖e_id‖ RMS first third {ident['norm_first_third']:.4g} → last third "
-                      f"{ident['norm_last_third']:.4g}: the identification error {verdict}")
+        from neurotrack.outdir import output_dir
+
+        with output_dir(out) as tmp:
+            report, learned = run_identify(name, set_ or [], excitation, amplitude, seed, t_final)
+            console.print(_table(report))
+            ident = report["identification"]
+            verdict = "falls" if falling(report) else "does NOT fall"
+            console.print(f"‖e_id‖ RMS first third {ident['norm_first_third']:.4g} → last third "
+                          f"{ident['norm_last_third']:.4g}: the identification error {verdict}")
+            if tmp is not None:
+                learned.save(tmp, plots=not no_plots)
+                (tmp / "identify.json").write_text(json.dumps(report, indent=2))
         if out is not None:
-            learned.save(out, plots=not no_plots)
-            (Path(out) / "identify.json").write_text(json.dumps(report, indent=2))
             typer.echo(f"wrote {out}/")

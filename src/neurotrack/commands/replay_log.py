@@ -44,10 +44,13 @@ def register(app: typer.Typer) -> None:
         no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the PNG figures")] = False,
     ) -> None:
         """Simulate a Mecanum scenario and compare wheel speeds and PWM with the robot's experiment log."""
+        from neurotrack.outdir import output_dir
         from neurotrack.workflows.replay_log import replay, write_outputs
 
-        data = replay(scenario, set_ or [], log)
-        print_table(data)
+        with output_dir(out) as tmp:
+            data = replay(scenario, set_ or [], log)
+            print_table(data)
+            if tmp is not None:
+                write_outputs(data, tmp, plots=not no_plots)
         if out is not None:
-            write_outputs(data, out, plots=not no_plots)
             typer.echo(f"wrote {out}/")

@@ -45,11 +45,12 @@ def sweep(
 ) -> None:
     """Monte Carlo robustness: randomized runs, a summary table, per-run Parquet; resumes in the same --out."""
     from neurotrack.commands._console import console
+    from neurotrack.outdir import check_location
     from neurotrack.workflows.sweep import SweepManifest, run_sweep
     from neurotrack.workflows.sweep.summary import summary_table
 
     manifest = SweepManifest.create(name, set_ or [], vary or [], seed, samples, chunk)
-    out = out or Path("runs") / f"sweep-{Path(name).stem}"
+    out = check_location(out or Path("runs") / f"sweep-{Path(name).stem}")  # before any work
     outcome = run_sweep(manifest, out, scheduler=scheduler, plots=not no_plots)
     summary = outcome.summary
     console.print(summary_table(summary))
