@@ -62,6 +62,7 @@ def test_malformed_scenario_file_exits_2(tmp_path):
     assert out.returncode == 2 and "malformed TOML" in out.stderr and "Traceback" not in out.stderr
 
 
+@pytest.mark.slow
 def test_diverged_run_exits_3_and_keeps_results(tmp_path):
     out = cli("run", "wmr-mlp-computed-torque", *SHORT, "--set", "controller.gains.K4=1e7", "--out", str(tmp_path))
     assert out.returncode == 3, out.stderr
@@ -69,3 +70,4 @@ def test_diverged_run_exits_3_and_keeps_results(tmp_path):
     assert metrics["diverged"] is True and metrics["t_diverged"] < 2.0
     rows = (tmp_path / "timeseries.csv").read_text().splitlines()
     assert len(rows) > 1 and "nan" not in rows[-1].lower()
+    assert "diverged at t" in out.stderr and "diverged at t" not in out.stdout  # the warning on stderr

@@ -11,11 +11,13 @@ import typer
 
 from neurotrack.errors import NeurotrackError
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False,
+app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, rich_markup_mode=None,
                   help="Neuro-adaptive trajectory-tracking control: run, compare and stress published "
                        "controllers.")
 
-SetOpt = Annotated[list[str] | None, typer.Option("--set", help="dotted override KEY=VALUE (repeatable)")]
+NameArg = Annotated[str, typer.Argument(metavar="NAME", help="bundled scenario name or TOML file")]
+SetOpt = Annotated[list[str] | None, typer.Option("--set", metavar="KEY=VALUE",
+                                                  help="dotted override KEY=VALUE (repeatable)")]
 
 
 @app.command("list")
@@ -28,7 +30,7 @@ def list_cmd() -> None:
 
 
 @app.command()
-def show(name: str, set_: SetOpt = None) -> None:
+def show(name: NameArg, set_: SetOpt = None) -> None:
     """The resolved scenario (every default filled in) as TOML."""
     from neurotrack.scenarios import load_scenario
 
@@ -36,8 +38,9 @@ def show(name: str, set_: SetOpt = None) -> None:
 
 
 @app.command()
-def run(name: str, set_: SetOpt = None,
-        out: Annotated[Path | None, typer.Option(help="directory for metrics, time series, figures")] = None,
+def run(name: NameArg, set_: SetOpt = None,
+        out: Annotated[Path | None, typer.Option(metavar="DIR",
+                                                 help="directory for metrics, time series, figures")] = None,
         no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the PNG figures")] = False) -> None:
     """Run a scenario, print its metrics, write results into --out."""
     from neurotrack.commands._console import print_run

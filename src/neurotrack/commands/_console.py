@@ -8,6 +8,7 @@ from rich.console import Console
 from rich.table import Table
 
 console = Console()
+err_console = Console(stderr=True)  # warnings such as a divergence: stderr, apart from the tables
 
 
 def _fmt(x: Any) -> str:
@@ -33,4 +34,4 @@ def print_run(metrics: dict[str, Any]) -> None:
     console.print(f"steady window [{w0:.4g}, {w1:.4g}] s · compile {metrics['compile_time_s']:.2f} s · "
                   f"run {metrics['wall_time_s']:.3f} s")
     if metrics["diverged"]:
-        console.print(f"[bold red]diverged at t ≈ {metrics['t_diverged']:.4g} s[/bold red]")
+        err_console.print(f"[bold red]diverged at t ≈ {metrics['t_diverged']:.4g} s[/bold red]")

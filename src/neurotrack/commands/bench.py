@@ -15,11 +15,13 @@ def register(app: typer.Typer) -> None:
 def bench(
     scenario: Annotated[list[str] | None,
                         typer.Option("--scenario", help="scenario(s); default: the first paper")] = None,
-    set_: Annotated[list[str] | None, typer.Option("--set", help="override applied to every scenario")] = None,
+    set_: Annotated[list[str] | None, typer.Option("--set", metavar="KEY=VALUE",
+                                                   help="override applied to every scenario")] = None,
     peers: Annotated[str, typer.Option(help="comma list of python,scipy,control, or none")] = "python,scipy,control",
     batch: Annotated[str, typer.Option(help="batch sizes N, comma list, or none")] = "1,10,100,1000,10000",
     batch_t: Annotated[float, typer.Option(help="simulated seconds of each batched run")] = 2.0,
-    out: Annotated[Path, typer.Option(help="directory for bench.json and CSV tables")] = Path("runs/bench"),
+    out: Annotated[Path, typer.Option(metavar="DIR",
+                                      help="directory for bench.json and CSV tables")] = Path("runs/bench"),
 ) -> None:
     """neurotrack vs NumPy/scipy/python-control on the same loops; batches; controller-call latency."""
     from rich.console import Console

@@ -13,8 +13,10 @@ import typer
 
 VariantOpt = Annotated[list[str] | None, typer.Option(
     "--variant", help="LABEL:KEY=VALUE[,KEY=VALUE] (repeatable); default: the scenario's own variants")]
-SetOpt = Annotated[list[str] | None, typer.Option("--set", help="dotted override for every variant (repeatable)")]
-OutOpt = Annotated[Path | None, typer.Option(help="directory for comparison.csv, figures and DIR/<slug of label>/")]
+SetOpt = Annotated[list[str] | None, typer.Option("--set", metavar="KEY=VALUE",
+                                                  help="dotted override for every variant (repeatable)")]
+OutOpt = Annotated[Path | None, typer.Option(metavar="DIR",
+                                             help="directory for comparison.csv, figures and DIR/<slug of label>/")]
 NoPlotsOpt = Annotated[bool, typer.Option("--no-plots", help="skip the PNG figures")]
 
 
@@ -28,7 +30,7 @@ def print_comparison(comp: Any) -> None:
     from rich.markup import escape
     from rich.table import Table
 
-    from neurotrack.commands._console import console
+    from neurotrack.commands._console import console, err_console
     from neurotrack.result_set import DIVERGED, LABEL
     from neurotrack.workflows.compare import summary_columns
 
@@ -47,10 +49,11 @@ def print_comparison(comp: Any) -> None:
     console.print(f"steady window [{t0:.4g}, {t1:.4g}] s")
     for label in comp.diverged:
         r = comp.result(label)
-        console.print(f"[bold red]{escape(label)}: diverged at t ≈ {r.t_diverged:.4g} s[/bold red]")
+        err_console.print(f"[bold red]{escape(label)}: diverged at t ≈ {r.t_diverged:.4g} s[/bold red]")
 
 
-def compare_cmd(name: str, variant: VariantOpt = None, set_: SetOpt = None, out: OutOpt = None,
+def compare_cmd(name: Annotated[str, typer.Argument(metavar="NAME", help="bundled scenario name or TOML file")],
+                variant: VariantOpt = None, set_: SetOpt = None, out: OutOpt = None,
                 no_plots: NoPlotsOpt = False) -> None:
     """Run labelled variants of a scenario side by side (one vmapped batch when their shapes agree)."""
     from neurotrack.outdir import output_dir

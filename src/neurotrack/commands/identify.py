@@ -27,13 +27,16 @@ def _table(report: dict[str, Any]) -> Any:
 def register(app: typer.Typer) -> None:
     @app.command()
     def identify(
-        name: str,
-        set_: Annotated[list[str] | None, typer.Option("--set", help="dotted override KEY=VALUE (repeatable)")] = None,
-        excitation: Annotated[str | None, typer.Option(help="excitation kind: sines | chirp")] = None,
-        amplitude: Annotated[list[float] | None, typer.Option(help="amplitude per input channel (repeatable)")] = None,
-        seed: Annotated[int | None, typer.Option(help="seed of the excitation (held-out: seed + 1)")] = None,
-        t_final: Annotated[float | None, typer.Option(help="duration of the learning run, s")] = None,
-        out: Annotated[Path | None, typer.Option(help="directory for identify.json, time series, figures")] = None,
+        name: Annotated[str, typer.Argument(metavar="NAME", help="scenario whose plant is identified")],
+        set_: Annotated[list[str] | None, typer.Option("--set", metavar="KEY=VALUE",
+                                                       help="dotted override KEY=VALUE (repeatable)")] = None,
+        excitation: Annotated[str | None, typer.Option(help="excitation kind: sines | chirp (default: sines)")] = None,
+        amplitude: Annotated[list[float] | None, typer.Option(
+            help="amplitude per input channel (repeatable; default: the plant's, e.g. 8 N, 3 N m)")] = None,
+        seed: Annotated[int | None, typer.Option(help="excitation seed (held-out: seed + 1; default: 0)")] = None,
+        t_final: Annotated[float | None, typer.Option(help="duration of the learning run, s (default: 60)")] = None,
+        out: Annotated[Path | None, typer.Option(metavar="DIR",
+                                                 help="directory for identify.json, time series, figures")] = None,
         no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the PNG figures")] = False,
     ) -> None:
         """Excite the scenario's plant open loop and identify its subsystem by a dynamic NN online:

@@ -31,7 +31,9 @@ def print_table(data: dict[str, Any]) -> None:
                   f"(< 0 is impossible for u = PWM·supply/254; zero at a supply of "
                   f"{pc['supply_for_zero_power_V']:.3g} V)")
     if data["diverged"]:
-        console.print("[bold red]the simulation diverged[/bold red]")
+        from neurotrack.commands._console import err_console
+
+        err_console.print("[bold red]the simulation diverged[/bold red]")
 
 
 def register(app: typer.Typer) -> None:
@@ -39,8 +41,10 @@ def register(app: typer.Typer) -> None:
     def replay_log(
         scenario: Annotated[str, typer.Argument(help="scenario name or TOML file")] = "mecanum-tlnac-wheels",
         log: Annotated[str | None, typer.Option("--log", help="experiment log (.mat); default: bundled")] = None,
-        set_: Annotated[list[str] | None, typer.Option("--set", help="dotted override KEY=VALUE")] = None,
-        out: Annotated[Path | None, typer.Option(help="directory for the table, JSON and figures")] = None,
+        set_: Annotated[list[str] | None, typer.Option("--set", metavar="KEY=VALUE",
+                                                       help="dotted override KEY=VALUE")] = None,
+        out: Annotated[Path | None, typer.Option(metavar="DIR",
+                                                 help="directory for the table, JSON and figures")] = None,
         no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the PNG figures")] = False,
     ) -> None:
         """Simulate a Mecanum scenario and compare wheel speeds and PWM with the robot's experiment log."""

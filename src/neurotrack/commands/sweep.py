@@ -30,13 +30,15 @@ def register(app: typer.Typer) -> None:
 
 
 def sweep(
-    name: Annotated[str, typer.Argument(help="bundled scenario name or TOML path")],
+    name: Annotated[str, typer.Argument(metavar="NAME", help="bundled scenario name or TOML path")],
     samples: Annotated[int, typer.Option("--samples", help="number of randomized runs")],
     vary: Annotated[list[str] | None, typer.Option("--vary", help=VARY_HELP)] = None,
-    seed: Annotated[int, typer.Option("--seed", help="sweep seed: sample i draws from rng(\\[seed, i])")] = 0,
-    set_: Annotated[list[str] | None, typer.Option("--set", help="dotted override KEY=VALUE (repeatable)")] = None,
+    seed: Annotated[int, typer.Option("--seed", help="sweep seed: sample i draws from rng([seed, i])")] = 0,
+    set_: Annotated[list[str] | None, typer.Option("--set", metavar="KEY=VALUE",
+                                                   help="dotted override KEY=VALUE (repeatable)")] = None,
     chunk: Annotated[int, typer.Option("--chunk", help="at most this many runs per vmapped batch (and per file)")] = 64,
-    out: Annotated[Path | None, typer.Option("--out", help="sweep directory (default runs/sweep-NAME)")] = None,
+    out: Annotated[Path | None, typer.Option("--out", metavar="DIR",
+                                             help="sweep directory (default runs/sweep-NAME-ID)")] = None,
     scheduler: Annotated[str | None, typer.Option("--scheduler",
                                                   help="Dask scheduler address, e.g. tcp://127.0.0.1:8786; "
                                                        "without it the sweep runs in this process")] = None,
@@ -50,7 +52,7 @@ def sweep(
     from neurotrack.workflows.sweep.summary import summary_table
 
     manifest = SweepManifest.create(name, set_ or [], vary or [], seed, samples, chunk)
-    out = check_location(out or Path("runs") / f"sweep-{Path(name).stem}")  # before any work
+    out = check_location(out or Path("runs") / f"sweep-{Path(name).stem}-{manifest.spec_id()}")  # before any work
     outcome = run_sweep(manifest, out, scheduler=scheduler, plots=not no_plots)
     summary = outcome.summary
     console.print(summary_table(summary))
@@ -64,9 +66,10 @@ def sweep(
 
 
 def sweep_replay(
-    directory: Annotated[Path, typer.Argument(help="a sweep's --out directory")],
-    index: Annotated[int, typer.Argument(help="the sample to replay")],
-    out: Annotated[Path | None, typer.Option("--out", help="write its metrics, time series, figures here")] = None,
+    directory: Annotated[Path, typer.Argument(metavar="DIR", help="a sweep's --out directory")],
+    index: Annotated[int, typer.Argument(metavar="INDEX", help="the sample to replay")],
+    out: Annotated[Path | None, typer.Option("--out", metavar="DIR",
+                                             help="write its metrics, time series, figures here")] = None,
     no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the figures")] = False,
 ) -> None:
     """Replay one sample of a sweep exactly (its chunk's program) and check it against its row."""

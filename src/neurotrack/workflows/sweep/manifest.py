@@ -81,6 +81,13 @@ class SweepManifest:
                 out.append("the resolved scenario" if name == "base_sha256" else f"{name}: {_short(a)} → {_short(b)}")
         return out
 
+    def spec_id(self) -> str:
+        """8 hex digits naming what is swept (scenario, overrides, varies, seed, samples): the default ``--out``
+        of two different sweeps differs, and the same sweep run again resumes in its own directory."""
+        spec = [self.base_sha256, list(self.overrides), [parse_vary(v).canonical for v in self.varies], self.seed,
+                self.samples]
+        return hashlib.sha256(json.dumps(spec, sort_keys=True).encode()).hexdigest()[:8]
+
     def to_dict(self) -> dict[str, Any]:
         d = asdict(self)
         d["overrides"], d["varies"] = list(self.overrides), list(self.varies)
