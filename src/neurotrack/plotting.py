@@ -11,7 +11,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
 
-def _save(fig: Any, out: Path | None, name: str, made: list) -> None:
+def save_figure(fig: Any, out: Path | None, name: str, made: list) -> None:
+    """Lay out ``fig``; save it as ``out/name.png`` (the path appended to ``made``), or keep the figure."""
     fig.tight_layout()
     if out is None:
         made.append(fig)
@@ -50,25 +51,25 @@ def plot_result(res: Any, out_dir: str | Path | None = None) -> list[Any]:
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
         ax.set_title(res.scenario)
-        _save(fig, out, "path", made)
+        save_figure(fig, out, "path", made)
     errs = [f"e_{n}" for n in res.tracked]
     if errs:
         fig, axes = plt.subplots(len(errs), 1, figsize=(7, 1.8 * len(errs) + 0.6), sharex=True, squeeze=False)
         for ax, n in zip(axes[:, 0], errs, strict=True):
             _lines(ax, t, s, [n], n)
         axes[0, 0].set_title(f"{res.scenario}: tracking errors (reference − actual)")
-        _save(fig, out, "errors", made)
+        save_figure(fig, out, "errors", made)
     if res.inputs:
         fig, ax = plt.subplots(figsize=(7, 3.2))
         _lines(ax, t, s, list(res.inputs), "input")
         ax.set_title("control inputs")
-        _save(fig, out, "inputs", made)
+        save_figure(fig, out, "inputs", made)
     norms = sorted(k for k in s if k.startswith("norm_"))
     if norms:
         fig, ax = plt.subplots(figsize=(7, 3.2))
         _lines(ax, t, s, norms, "‖weights‖")
         ax.set_title("weight norms")
-        _save(fig, out, "weights", made)
+        save_figure(fig, out, "weights", made)
     if "lyapunov" in s and abs(s["lyapunov"]).max() > 0:
         fig, ax = plt.subplots(figsize=(7, 3.2))
         ax.semilogy(t, abs(s["lyapunov"]) + 1e-300)
@@ -76,7 +77,7 @@ def plot_result(res: Any, out_dir: str | Path | None = None) -> list[Any]:
         ax.set_ylabel("V")
         ax.grid(True, alpha=0.3)
         ax.set_title("Lyapunov candidate")
-        _save(fig, out, "lyapunov", made)
+        save_figure(fig, out, "lyapunov", made)
     pairs = [(q, f"d{q}") for q in ("q1", "q2") if {q, f"d{q}", f"{q}_r", f"d{q}_r"} <= s.keys()]
     if pairs:
         fig, axes = plt.subplots(1, len(pairs), figsize=(5 * len(pairs), 4.5), squeeze=False)
@@ -87,5 +88,5 @@ def plot_result(res: Any, out_dir: str | Path | None = None) -> list[Any]:
             ax.set_ylabel(dq)
             ax.grid(True, alpha=0.3)
             ax.legend(fontsize=8)
-        _save(fig, out, "phase", made)
+        save_figure(fig, out, "phase", made)
     return made

@@ -198,22 +198,17 @@ class ResultSet:
     def plot(self, out_dir: str | Path | None = None) -> list[Any]:
         """Every run overlaid on shared axes: x–y path with the reference (when x, y, x_r, y_r exist),
         tracking errors, inputs. Saved as PNG into ``out_dir`` (paths returned), else the figures returned."""
-        from neurotrack.plotting import plt  # the headless backend, selected there
+        from neurotrack.plotting import plt, save_figure  # the headless backend, selected there
 
         out = Path(out_dir) if out_dir is not None else None
+        if out is not None:
+            out.mkdir(parents=True, exist_ok=True)
         made: list[Any] = []
         if not self._results:
             return made
 
         def done(fig: Any, name: str) -> None:
-            fig.tight_layout()
-            if out is None:
-                made.append(fig)
-                return
-            path = out / f"{self.plot_prefix}{name}.png"
-            fig.savefig(path, dpi=110)
-            plt.close(fig)
-            made.append(path)
+            save_figure(fig, out, f"{self.plot_prefix}{name}", made)
 
         first = self._results[0]
         if {"x", "y", "x_r", "y_r"} <= first.signals.keys():
