@@ -62,7 +62,6 @@ def test_malformed_scenario_file_exits_2(tmp_path):
     assert out.returncode == 2 and "malformed TOML" in out.stderr and "Traceback" not in out.stderr
 
 
-@pytest.mark.slow
 def test_diverged_run_exits_3_and_keeps_results(tmp_path):
     out = cli("run", "wmr-mlp-computed-torque", *SHORT, "--set", "controller.gains.K4=1e7", "--out", str(tmp_path))
     assert out.returncode == 3, out.stderr

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import importlib
+
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -12,25 +15,14 @@ from neurotrack.plants.base import Plant
 from neurotrack.references.paths import Line
 from neurotrack.registry import register
 from neurotrack.results import Result
-from neurotrack.runner import run_batch, run_scenario
+from neurotrack.runner import run_scenario
 from neurotrack.scenarios import load_scenario
 from neurotrack.sim import ClosedLoop, SimSettings, simulate
 
 SHORT = ["sim.t_final=3.0", "sim.record_dt=0.01"]
 
 
-def test_batched_equals_single():
-    masses = [8.0, 10.0, 12.5]
-    scs = [load_scenario("wmr-mlp-computed-torque", [*SHORT, f"plant.mass={m}", f"controller.network.seed={i}"])
-           for i, m in enumerate(masses)]
-    batch = run_batch(scs)
-    for sc, b in zip(scs, batch, strict=True):
-        single = run_scenario(sc)
-        for name in ("x", "y", "theta", "tau_r", "norm_W", "lyapunov"):
-            np.testing.assert_allclose(b[name], single[name], rtol=1e-10, atol=1e-12)
-    assert not np.allclose(batch[0]["x"], batch[2]["x"])   # the batch really varied
-
-
+@pytest.mark.slow
 def test_sampled_at_tiny_period_equals_continuous():
     cont = run_scenario("wmr-mlp-computed-torque", SHORT)
 
@@ -75,10 +67,10 @@ class Exploding(Plant):
 @register("controller", "test-zero")
 @system
 class Zero(Controller):
-    def initial_state(self, plant):
+    def initial_state(self, y0):
         return {}
 
-    def step(self, c, y, ref, plant):
+    def step(self, c, y, ref):
         return jnp.zeros(1), {}, {}
 
 
@@ -119,18 +111,54 @@ def test_float32_runs_agree_with_float64():
     assert not np.array_equal(f32["x"], f64["x"])   # really computed in single precision
 
 
-def test_batches_split_over_host_devices_with_padding():
-    import jax
-
-    from neurotrack.sim.simulate import CPU_BLOCK, _merge, _split, batch_layout, host_devices
+def test_split_pads_with_the_last_run_and_merge_undoes_it():
+    from neurotrack.sim.simulate import _merge, _split
 
     a = np.arange(7 * 3.0).reshape(7, 3)
     parts = _split(a, (2, 1, 4))
     assert parts.shape == (2, 1, 4, 3) and np.array_equal(parts[1, 0, -1], a[-1])   # padded with the last run
     np.testing.assert_array_equal(_merge(parts, 3)[:7], a)
     assert _merge(_split(np.zeros((5, 0)), (2, 3)), 2).shape == (6, 0)
-    assert host_devices() == jax.local_device_count()   # one CPU device per core unless the user set XLA
-    for n in (1, 2, 7, 100, 1000, 10_000):
-        layout = batch_layout(n)
-        assert np.prod(layout) >= n and layout[-1] <= CPU_BLOCK
-        assert np.prod(layout) - n < np.prod(layout[:-1])   # less than one padded run per block
+
+
+@pytest.mark.parametrize("devices", [1, 2, 3, 16])
+def test_batch_layout_covers_every_run_with_less_than_one_padded_run_per_block(monkeypatch, devices):
+    engine = importlib.import_module("neurotrack.sim.simulate")   # the module; neurotrack.sim.simulate is the function
+    if jax.default_backend() != "cpu":
+        pytest.skip("an accelerator runs a batch as one block")
+    monkeypatch.setattr(engine, "host_devices", lambda: devices)
+    for n in [*range(1, 300), 1000, 4099, 10_000]:
+        layout = engine.batch_layout(n)
+        *lead, block = layout
+        used = min(devices, n)
+        assert (len(layout) == 3 and layout[0] == used) or (len(layout) == 2 and used == 1), (n, layout)
+        assert n <= np.prod(layout) < n + np.prod(lead), (n, layout)   # every run, < 1 padded run per block
+        assert block <= engine.CPU_BLOCK, (n, layout)
+        share = -(-n // used)                                          # one device's runs
+        assert (lead[-1] - 1) * engine.CPU_BLOCK < share, (n, layout)  # no more blocks than needed
+
+
+def test_a_padded_batch_returns_each_run_as_run_alone():
+    from neurotrack.sim.simulate import batch_layout, simulate_batch
+
+    # the smallest batch this machine pads (3 on two cores, 65 = 2 blocks of 33 on one); SHORT shares the
+    # compiled single run with the other tests here and the compiled batch with the bench's (compiling is the cost)
+    n = next((k for k in range(3, 200) if np.prod(batch_layout(k)) > k), 3)
+    loops = [load_scenario("wmr-mlp-computed-torque", [*SHORT, f"plant.mass={8.0 + 4.0 * i / (n - 1)}",
+                                                       f"controller.network.seed={i}"]).loop for i in range(n)]
+    raw = simulate_batch(loops)
+    assert raw.diverged.shape == (n,) and not raw.diverged.any() and raw.diverged_record.shape == (n,)
+    assert all(v.shape == (n, 301) for v in raw.records.values())
+    assert all(np.shape(a)[0] == n for a in jax.tree_util.tree_leaves(raw.final))
+    for i in sorted({0, n // 2, n - 2, n - 1}):
+        alone = simulate(loops[i])
+        assert set(raw.records) == set(alone.records)
+        for name, v in alone.records.items():   # batched RK4 stages run as a loop: equal to rounding (seen 3e-14)
+            np.testing.assert_allclose(raw.records[name][i], v, rtol=1e-12, atol=1e-12, err_msg=name)
+        for got, want in zip(jax.tree_util.tree_leaves(raw.final), jax.tree_util.tree_leaves(alone.final),
+                             strict=True):
+            np.testing.assert_allclose(got[i], want, rtol=1e-12, atol=1e-12)
+    # the last run is itself, not a copy of its neighbour, and no two runs coincide
+    assert np.max(np.abs(raw.records["tau_r"][-1] - raw.records["tau_r"][-2])) > 1e-4
+    finals = raw.final["plant"]
+    assert min(np.max(np.abs(finals[i] - finals[j])) for i in range(n) for j in range(i)) > 1e-6

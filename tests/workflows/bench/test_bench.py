@@ -11,9 +11,10 @@ import pytest
 from neurotrack.workflows.bench.run import bench_scenario
 
 
-@pytest.mark.parametrize("overrides", [["sim.t_final=0.3"],
-                                       ["sim.t_final=0.3", "sim.mode=sampled", "sim.sample_time=0.01"]],
-                         ids=["continuous", "sampled"])
+@pytest.mark.parametrize("overrides", [
+    pytest.param(["sim.t_final=0.3"], id="continuous"),
+    pytest.param(["sim.t_final=0.3", "sim.mode=sampled", "sim.sample_time=0.01"], id="sampled", marks=pytest.mark.slow),
+])
 def test_every_peer_agrees_with_neurotrack(overrides):
     rows = bench_scenario("wmr-mlp-computed-torque", overrides, repeat=1)
     assert rows[0].engine == "neurotrack"
@@ -39,6 +40,7 @@ def test_a_disagreeing_peer_is_flagged(monkeypatch):
     assert rows[1].agree is False
 
 
+@pytest.mark.slow
 def test_cli_writes_the_table(tmp_path):
     out = subprocess.run([sys.executable, "-m", "neurotrack.cli", "bench", "--set", "sim.t_final=0.2",
                           "--peers", "python", "--batch", "1,4", "--batch-t", "0.05", "--out", str(tmp_path)],
@@ -59,10 +61,45 @@ def test_cli_writes_the_table(tmp_path):
         assert bad.returncode == 2 and msg in bad.stderr and "Traceback" not in bad.stderr
 
 
-def test_batches_really_perturb_every_plant():
-    from neurotrack.scenarios import list_scenarios, load_scenario
-    from neurotrack.workflows.bench.run import BODY_MASS
+def test_a_perturbed_batch_runs_robots_of_the_drawn_masses():
+    import numpy as np
+
+    from neurotrack.runner import run_batch, run_scenario
+    from neurotrack.scenarios import load_scenario
+    from neurotrack.workflows.bench.run import BodyMassFamily
+
+    short = ["sim.t_final=3.0", "sim.record_dt=0.01"]   # as tests/sim: their compiled programs are reused
+    family = BodyMassFamily.load("wmr-mlp-computed-torque", short)
+    assert (family.key, family.nominal) == ("plant.mass", 10.0)
+    scs = family.scaled([0.8, 1.0, 1.2])
+    assert [float(sc.loop.plant.mass) for sc in scs] == pytest.approx([8.0, 10.0, 12.0], rel=1e-15)
+    batch = run_batch(scs)
+    for m, sc, b in zip((8.0, 10.0, 12.0), scs, batch, strict=True):   # each member is that robot run alone
+        alone = load_scenario("wmr-mlp-computed-torque", [*short, f"plant.mass={m}"])
+        assert sc.table == alone.table
+        single = run_scenario(alone)
+        for name in ("x", "y", "theta", "tau_r", "tau_l"):
+            np.testing.assert_allclose(b[name], single[name], rtol=1e-12, atol=1e-12)
+    for i, j in ((0, 1), (1, 2), (0, 2)):                    # and the robots really differ
+        assert np.max(np.abs(batch[i]["tau_r"] - batch[j]["tau_r"])) > 1e-3
+
+
+def test_a_refused_mass_is_refused_as_by_set():
+    from neurotrack.errors import ConfigError
+    from neurotrack.workflows.bench.run import BodyMassFamily
+
+    family = BodyMassFamily.load("wmr-mlp-computed-torque", ["sim.t_final=0.5"])
+    with pytest.raises(ConfigError, match=r"^plant\.mass: must be positive, got -10\.0$"):
+        family.scaled([1.0, -1.0])
+
+
+def test_batches_perturb_every_bundled_plant():
+    from neurotrack.scenarios import list_scenarios
+    from neurotrack.workflows.bench.run import BodyMassFamily
 
     for name, _ in list_scenarios():
-        plant = load_scenario(name).loop.plant
-        assert any(hasattr(plant, f) for f in BODY_MASS), name
+        family = BodyMassFamily.load(name, [])
+        lo, hi = family.scaled([0.8, 1.2])
+        for sc, f in ((lo, 0.8), (hi, 1.2)):
+            assert float(getattr(sc.loop.plant, family.field)) == pytest.approx(f * family.nominal, rel=1e-12), name
+            assert sc.table["plant"][family.field] == pytest.approx(f * family.nominal, rel=1e-12), name

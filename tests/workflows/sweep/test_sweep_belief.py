@@ -27,8 +27,10 @@ def test_truth_and_belief_vary_apart(tmp_path):
         assert float(sc_t.loop.controller.model.mass_platform) == 30.0             # belief stays nominal
         assert float(sc_b.loop.plant.mass_platform) == 30.0                        # truth stays nominal
         assert float(sc_b.loop.controller.model.mass_platform) == pytest.approx(m)  # same seed, same draws
-    # a heavier robot and a belief in a heavier robot are different experiments
-    assert not np.allclose(truth["position.rms_steady"], belief["position.rms_steady"])
+    # a heavier robot and a belief in a heavier robot are different experiments: the torques tell them apart
+    # (in the first second the pose errors are the start offset in both)
+    assert np.all(np.abs(truth["tau_r.rms"].to_numpy() - belief["tau_r.rms"].to_numpy()) > 1e-4)
+    assert belief["tau_r.rms"].std() > 0 and truth["tau_r.rms"].std() > 0
 
 
 def test_a_belief_the_law_does_not_read_is_refused():

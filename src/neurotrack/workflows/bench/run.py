@@ -9,7 +9,6 @@ plant state and the RMS tracking errors to the stated tolerance. Then batches of
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import time
 from dataclasses import dataclass
@@ -25,7 +24,7 @@ from neurotrack.metrics import tracking_metrics
 from neurotrack.references.base import RefView
 from neurotrack.runner import run_scenario
 from neurotrack.scenarios import load_scenario
-from neurotrack.scenarios.loader import Scenario
+from neurotrack.scenarios.loader import Scenario, apply_overrides, build_scenario, find_scenario, parse_override
 from neurotrack.sim.simulate import simulate, simulate_batch, stack
 from neurotrack.workflows.bench import peers
 
@@ -147,27 +146,58 @@ def _numpy_rhs(sc: Scenario) -> Any:
 BODY_MASS = ("mass", "mass_platform", "m1")  # the plant field a batch perturbs (the first one the plant has)
 
 
+@dataclass(frozen=True)
+class BodyMassFamily:
+    """A scenario's robots differing only in body mass; every member is built and validated by the scenario
+    loader, so a mass it refuses (≤ 0, say) is refused here with the same one-line error as ``--set``."""
+
+    name: str
+    doc: dict[str, Any]                    # the scenario's raw table, read once
+    overrides: tuple[tuple[str, Any], ...]
+    base: Scenario
+    field: str                             # the plant key that is perturbed
+    nominal: float
+
+    @classmethod
+    def load(cls, name: str, overrides: list[str] | None = None) -> BodyMassFamily:
+        doc = find_scenario(name)
+        doc.setdefault("name", Path(name).stem)
+        pairs = tuple(parse_override(o) for o in overrides or [])
+        base = build_scenario(apply_overrides(doc, list(pairs)), source=name)
+        plant = base.table["plant"]
+        field = next((f for f in BODY_MASS if f in plant), None)
+        if field is None:
+            raise ConfigError(f"{name}: plant '{plant['kind']}' has none of {BODY_MASS} to perturb")
+        return cls(name, doc, pairs, base, field, float(plant[field]))
+
+    @property
+    def key(self) -> str:
+        return f"plant.{self.field}"
+
+    def scenario(self, mass: float) -> Scenario:
+        return build_scenario(apply_overrides(self.doc, [*self.overrides, (self.key, float(mass))]), source=self.name)
+
+    def scaled(self, factors: Any) -> list[Scenario]:
+        """One scenario per factor, its body mass ``factor × nominal``."""
+        return [self.scenario(f * self.nominal) for f in np.asarray(factors, float)]
+
+
 def bench_batches(name: str, sizes: tuple[int, ...], t_final: float, seed: int = 0,
                   overrides: list[str] | None = None) -> list[dict[str, Any]]:
     """Runs per second and per robot-step cost for batches of N robots, body mass U(0.8, 1.2)× nominal."""
     rng = np.random.default_rng(seed)
-    base = load_scenario(name, [f"sim.t_final={t_final}", "sim.record_dt=0.1", *(overrides or [])]).loop
-    field = next((f for f in BODY_MASS if hasattr(base.plant, f)), None)
-    if field is None:
-        raise ConfigError(f"{name}: plant '{base.plant.kind}' has none of {BODY_MASS} to perturb")
-    nominal = float(getattr(base.plant, field))
+    family = BodyMassFamily.load(name, [f"sim.t_final={t_final}", "sim.record_dt=0.1", *(overrides or [])])
+    sim = family.base.loop.sim
     out = []
     for n in sizes:
-        loops = [dataclasses.replace(base, plant=dataclasses.replace(base.plant, **{field: m * nominal}))
-                 for m in rng.uniform(0.8, 1.2, n)]
-        stacked = stack(loops)
+        stacked = stack([sc.loop for sc in family.scaled(rng.uniform(0.8, 1.2, n))])
         first = simulate_batch(stacked)
         wall = min(simulate_batch(stacked).wall_time_s for _ in range(2 if n <= 1000 else 1))
-        steps = round(t_final / base.sim.dt)
-        out.append({"scenario": name, "N": n, "t_final": t_final, "perturbed": f"plant.{field} ×U(0.8, 1.2)",
+        steps = round(t_final / sim.dt)
+        out.append({"scenario": name, "N": n, "t_final": t_final, "perturbed": f"{family.key} ×U(0.8, 1.2)",
                     "compile_s": first.compile_time_s, "wall_s": wall, "runs_per_s": n / wall,
                     "robot_step_us": 1e6 * wall / (n * steps), "diverged": int(np.sum(first.diverged)),
-                    "precision": base.sim.precision})
+                    "precision": sim.precision})
     return out
 
 
@@ -179,7 +209,7 @@ def controller_latency(name: str, calls: int = 2000) -> dict[str, float]:
 
     @jax.jit
     def step(c: Any, y: Any, z: Any, t: Any) -> Any:
-        return loop.controller.step(c, y, RefView(loop.reference, z, t), loop.plant)[0]
+        return loop.controller.step(c, y, RefView(loop.reference, z, t))[0]
 
     y = loop.plant.measure(s["plant"])
     jax.block_until_ready(step(s["ctrl"], y, s["ref"], 0.0))
