@@ -6,7 +6,8 @@
 
 Exit codes: 0 when the sweep finished, even if some samples diverged (divergence is a result: the
 summary's fraction diverged); 2 for bad input (a bad ``--vary``, an ``--out`` holding a different
-sweep, an unreachable scheduler); 130 when interrupted (finished chunks are kept: rerun to resume).
+sweep, an unreachable scheduler, a cluster with no worker left); 130 when interrupted (finished chunks
+are kept: rerun to resume).
 ``sweep-replay`` exits 0 when the replay matches the sweep's row (1 if it does not), diverged or not.
 """
 

@@ -4,7 +4,8 @@ The manifest gives sample k's values (they depend only on the seed and k), and k
 as the same padded batch, so the replay is the run the sweep made, bit for bit on the same kind of
 machine. It costs one chunk (``chunk_size`` runs). ``neurotrack run NAME --set ...`` with
 ``override_strings`` runs the sample alone instead; that unbatched program rounds differently, to
-about 1e-14.
+about 1e-14. A directory whose ``sweep.json`` is lost replays from the manifest its chunk files carry,
+and a chunk file that fails its checks is not taken for the sweep's row.
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import pandas as pd
 from neurotrack.errors import ConfigError
 from neurotrack.results import Result
 from neurotrack.workflows.sweep.chunks import replay_result
+from neurotrack.workflows.sweep.manifest import SweepManifest
 from neurotrack.workflows.sweep.rows import SAMPLE, result_row
 from neurotrack.workflows.sweep.sampling import SweepPlan
 from neurotrack.workflows.sweep.store import SweepStore
@@ -56,21 +58,32 @@ class Replay:
 
 def replay_sample(out: str | Path, k: int) -> Replay:
     store = SweepStore(out)
-    if not store.manifest_path.exists():
-        raise ConfigError(f"{out}: no sweep.json here (not a sweep directory)")
-    plan = SweepPlan(store.read_manifest())
+    plan = SweepPlan(_manifest(store))
     result = replay_result(plan, k)
     return Replay(sample=k, result=result, row=result_row(k, plan.values(k), result),
                   stored=_stored_row(store, plan, k), overrides=plan.override_strings(k))
 
 
+def _manifest(store: SweepStore) -> SweepManifest:
+    """``sweep.json``, or when it is lost or damaged the manifest the chunk files carry (read only: a rerun of
+    the sweep writes it back)."""
+    try:
+        manifest, error = store.read_manifest(), ConfigError(f"{store.out}: no sweep.json here (not a sweep "
+                                                             "directory)")
+    except ConfigError as exc:
+        manifest, error = None, exc
+    manifest = manifest or store.manifest_from_chunks()
+    if manifest is None:
+        raise error
+    return manifest
+
+
 def _stored_row(store: SweepStore, plan: SweepPlan, k: int) -> dict[str, Any] | None:
+    """Sample k's row from ``runs.parquet``, else from its chunk file when that passes its checks."""
     path = store.out / "runs.parquet"
-    if not path.exists():
-        path = store.chunk_path(k // plan.manifest.chunk_size)
-    if not path.exists():
+    df = pd.read_parquet(path) if path.exists() else store.read_chunk(plan.manifest, k // plan.manifest.chunk_size)
+    if df is None:
         return None
-    df = pd.read_parquet(path)
     hit = df[df[SAMPLE] == k]
     return None if hit.empty else {c: _plain(v) for c, v in hit.iloc[0].items()}
 

@@ -5,7 +5,13 @@ with copies of its last sample, whose results are dropped), so a whole sweep com
 process. A chunk is computed by
 ``compute_chunk(manifest, index)`` – in this process, or on a Dask worker (``--scheduler``); either
 way this process writes the chunk's Parquet file as soon as its rows arrive. A rerun with the same
-``--out`` and the same spec skips every chunk already on disk; a different spec is refused.
+``--out`` and the same spec skips every chunk already on disk that passes its checks (its sample indices
+and its rows' checksum, ``store.check_chunk``) and recomputes, saying so in one line, each one that does
+not; a different spec is refused. A lost or damaged ``sweep.json`` is rebuilt from the chunks' own copy.
+
+Nothing is written before the chunks' source is ready: a ``--scheduler`` that cannot be reached or has no
+worker fails the sweep with no ``sweep.json`` and no lock left behind, before any progress bar. A cluster
+that loses every worker mid-sweep ends it with one line saying how many chunks are kept (a rerun resumes).
 """
 
 from __future__ import annotations
@@ -14,7 +20,7 @@ import contextlib
 import dataclasses
 import json
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -23,7 +29,7 @@ import pandas as pd
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-from neurotrack.errors import ConfigError
+from neurotrack.errors import ClusterError, ConfigError
 from neurotrack.results import Result
 from neurotrack.workflows.sweep.chunks import chunk_results, chunk_rows, replay_result
 from neurotrack.workflows.sweep.manifest import SweepManifest
@@ -48,30 +54,49 @@ def run_sweep(manifest: SweepManifest, out: str | Path, scheduler: str | None = 
     plan = SweepPlan(manifest)
     validate_plan(plan)
     store = SweepStore(out)
+    console = console or Console(stderr=True)
     with store.lock():
-        _adopt_manifest(store, manifest)
-        done = store.done_chunks(manifest)
+        new_manifest = _adopt_manifest(store, manifest, console)
+        done, problems = store.done_chunks(manifest)
+        for line in problems:
+            _say(console, line)
         missing = [c for c in range(manifest.n_chunks) if c not in done]
+        n_resumed = len(done)
         kept: dict[int, Result] = {}
-        if scheduler is None:
-            stream: Iterable[tuple[int, list[dict]]] = _local_chunks(plan, missing, kept)
-        else:
-            from neurotrack.workflows.sweep.distributed import chunks_on_cluster
-
-            stream = chunks_on_cluster(scheduler, manifest.to_dict(), missing)
-        with contextlib.closing(iter(stream)) as it:
-            _drain(it, store, manifest, done, console or Console(stderr=True))
+        try:
+            with _chunk_source(plan, scheduler, missing, kept) as stream:  # a cluster is reached, or this raises
+                if new_manifest is not None:
+                    store.write_manifest(new_manifest)
+                _drain(stream, store, manifest, done, console)
+        except ClusterError as exc:
+            raise ClusterError(f"{exc}; {len(done)} of {manifest.n_chunks} chunks are done and kept — {exc.hint}",
+                               exc.hint) from None
         rows = store.read_rows(manifest)
         files = store.write_runs(rows)
         summary = summarize(rows, manifest.scenario)
         if plots:
             files += _figures(plan, rows, summary, store.out, kept)
         summary["run"] = {"chunks": manifest.n_chunks, "chunk_size": manifest.chunk_size,
-                          "chunks_computed": len(missing), "chunks_resumed": len(done), "scheduler": scheduler,
+                          "chunks_computed": len(missing), "chunks_resumed": n_resumed, "scheduler": scheduler,
                           "wall_time_s": time.perf_counter() - t0}
         (store.out / "summary.json").write_text(json.dumps(summary, indent=2))
         files.append(store.out / "summary.json")
     return SweepOutcome(out=store.out, rows=rows, summary=summary, files=files)
+
+
+@contextlib.contextmanager
+def _chunk_source(plan: SweepPlan, scheduler: str | None, missing: list[int], kept: dict[int, Result]
+                  ) -> Iterator[Iterator[tuple[int, list[dict]]]]:
+    """The missing chunks' rows as they finish: in this process, or from the cluster at ``scheduler``, which is
+    connected to (and its workers checked) on entry, so that an unusable one fails before anything is written."""
+    if scheduler is None:
+        with contextlib.closing(_local_chunks(plan, missing, kept)) as it:
+            yield it
+        return
+    from neurotrack.workflows.sweep.distributed import cluster_chunks
+
+    with cluster_chunks(scheduler, plan.manifest.to_dict(), missing) as it:
+        yield it
 
 
 def _local_chunks(plan: SweepPlan, missing: list[int], kept: dict[int, Result]
@@ -88,20 +113,41 @@ def _local_chunks(plan: SweepPlan, missing: list[int], kept: dict[int, Result]
         yield c, rows
 
 
-def _adopt_manifest(store: SweepStore, manifest: SweepManifest) -> None:
-    old = store.read_manifest()
+def _adopt_manifest(store: SweepStore, manifest: SweepManifest, console: Console) -> SweepManifest | None:
+    """The manifest to write (None: ``sweep.json`` is there and right). When it is missing or cannot be read but
+    chunk files carry a manifest, that one stands for the directory; a different sweep is refused either way."""
+    try:
+        old, why, detail = store.read_manifest(), "missing", ""
+    except ConfigError as exc:
+        if not store.chunk_files():
+            raise  # nothing finished to recover: the user decides what that file is
+        old, why, detail = None, "cannot be read", f": {exc}"
+    write = None
     if old is None:
-        store.write_manifest(manifest)
-        return
+        old = store.manifest_from_chunks()
+        if old is None:
+            if store.chunk_files():
+                raise ConfigError(f"{store.out}: has chunk files but no usable sweep.json ({why}{detail}) and no "
+                                  "chunk says which sweep it belongs to; delete that directory or use another --out")
+            return manifest
+        write = old
     diff = old.differences(manifest)
     if diff:
         raise ConfigError(f"{store.out}: holds a different sweep ({'; '.join(diff)}); use another --out or "
                           "delete that directory")
+    if write is not None:
+        _say(console, f"{store.manifest_path.name}: {why}; rebuilding it from the chunk files' copy of the manifest")
+    return write
+
+
+def _say(console: Console, line: str) -> None:
+    """One line on the console (stderr): never wrapped, never read as markup (paths hold brackets)."""
+    console.print(line, soft_wrap=True, markup=False, highlight=False)
 
 
 def _drain(stream: Iterator[tuple[int, list[dict]]], store: SweepStore, manifest: SweepManifest, done: set[int],
            console: Console) -> None:
-    """Write each chunk as it arrives; the progress bar counts samples and chunks."""
+    """Write each chunk as it arrives (``done`` grows with it); the progress bar counts samples and chunks."""
     columns = (TextColumn("sweep {task.description}"), BarColumn(), MofNCompleteColumn(),
                TextColumn("samples · chunks {task.fields[chunks]}"), TimeElapsedColumn(), TimeRemainingColumn())
     n_done = len(done)
@@ -110,7 +156,8 @@ def _drain(stream: Iterator[tuple[int, list[dict]]], store: SweepStore, manifest
         task = progress.add_task(manifest.scenario, total=manifest.samples, completed=done_samples,
                                  chunks=f"{n_done}/{manifest.n_chunks}")
         for c, rows in stream:
-            store.write_chunk(c, rows)
+            store.write_chunk(manifest, c, rows)
+            done.add(c)
             n_done += 1
             progress.update(task, advance=len(rows), chunks=f"{n_done}/{manifest.n_chunks}")
 
