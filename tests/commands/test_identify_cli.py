@@ -31,3 +31,14 @@ def test_bad_excitation_kind_exits_2() -> None:
     # app raises; neurotrack.cli.main turns a ConfigError into its one-line message and exit 2 (test_cli.py)
     assert isinstance(result.exception, ConfigError)
     assert "--excitation: 'square' is not one of sines, chirp" in str(result.exception)
+
+
+def test_the_wrong_number_of_amplitudes_is_one_line() -> None:
+    import subprocess
+    import sys
+
+    for args in (["--amplitude", "1", "--amplitude", "2", "--amplitude", "3"], ["--amplitude", "nan"]):
+        done = subprocess.run([sys.executable, "-m", "neurotrack.cli", "identify", "wmr-dnn-indirect", *args],
+                              capture_output=True, text=True, timeout=120)
+        assert done.returncode == 2 and done.stderr.count("\n") == 1, done.stderr
+        assert done.stderr.startswith("error: controller.excitation.amplitude:"), done.stderr
