@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import tempfile
 
 import jax
 import pytest
@@ -10,6 +11,9 @@ import pytest
 from neurotrack.host import configure
 
 os.environ.setdefault("MPLBACKEND", "Agg")
+# The persistent compilation cache in a directory of this session's own (shared with the subprocesses the
+# tests start), not the user's cache.
+os.environ.setdefault("NEUROTRACK_CACHE_DIR", tempfile.mkdtemp(prefix="neurotrack-test-cache-"))
 
 
 # As the command line does: host settings before JAX starts, float64 for the eager checks of laws and plants

@@ -8,14 +8,17 @@
   Its default bound (1 KiB accessed) leaves our loops out; raising it made a 60 s, 1 ms run 3.4x faster
   with bit-identical results;
 * a persistent compilation cache (JAX's own): compiled programs are kept on disk, so a second process
-  running the same scenario loads its executable instead of compiling it again (tracing and lowering
-  still happen; results are bit-identical, it is the same executable). The directory is
+  running the same scenario loads its executable instead of compiling it again (a run's
+  ``compile_time_s`` then counts tracing, lowering and loading: the cache saves XLA's compile, not the
+  tracing). Results are bit-identical: it is the same executable. The directory is
   ``$NEUROTRACK_CACHE_DIR``, else ``$XDG_CACHE_HOME/neurotrack/jax``, else ``~/.cache/neurotrack/jax``;
   ``NEUROTRACK_NO_CACHE=1`` turns it off, and a cache the user configured already
-  (``jax_compilation_cache_dir`` set) is left as it is. Every program is kept, however quick its compile.
-  A directory that cannot be created means no cache, with a one-line warning. JAX's key covers the
-  program, jaxlib, the XLA flags and the devices, so stale entries are never used; the directory can be
-  deleted at any time.
+  (``jax_compilation_cache_dir`` set) is left as it is. Every program is kept, however quick its compile
+  (JAX's default keeps only those over 1 s). A directory that cannot be created means no cache, with a
+  one-line warning. JAX's key covers the program, jaxlib, the XLA flags and the devices, so an entry of
+  other code or settings is never used; nothing is evicted (well under 1 MB a program), and the
+  directory can be deleted at any time, e.g. when JAX warns that it cannot read an entry (one torn by a
+  process killed while writing it).
 
 The first two are XLA flags, read once when JAX starts its CPU backend: ``configure()`` sets them if JAX
 has not started yet, and otherwise warns once, in one line, that they could not be applied (runs stay

@@ -29,7 +29,7 @@ import jax
 import jax.numpy as jnp
 
 from neurotrack._ops.smallmat import mm
-from neurotrack.controllers.base import Controller, ideal_weight_term, norm, unit_direction
+from neurotrack.controllers.base import Controller, ideal_weight_term, norm
 from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.kinematic.mecanum_ik import rotation, transpose_pinv
@@ -44,8 +44,15 @@ NN_INPUTS = ("rate", "accel", "rate-accel")
 
 
 def alpha(r: Array) -> Array:
-    """α(r) = r/‖r‖, 0 at r = 0 (eq. 8); its jvp and grad are finite everywhere (no NaN at 0)."""
-    return unit_direction(r, 0.0)
+    """α(r) = r/‖r‖, 0 at r = 0 (eq. 8); its jvp and grad are finite everywhere (no NaN at 0).
+
+    ``controllers.base.unit_direction(r, 0)`` has the same value, but written as r/√‖r‖² XLA may rewrite
+    this one to r·rsqrt(‖r‖²), which rounds differently: kept as it is, so the published runs keep their
+    digits."""
+    n2 = jnp.sum(r**2)
+    nonzero = n2 > 0.0
+    safe = jnp.where(nonzero, n2, 1.0)  # keeps the unused branch's derivative finite
+    return jnp.where(nonzero, r / jnp.sqrt(safe), jnp.zeros_like(r))
 
 
 def desired_pose(ref: RefView) -> tuple[Array, Array, Array]:

@@ -20,6 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from neurotrack.host import configure
+from neurotrack.interrupts import held_interrupts, raise_if_pending
 from neurotrack.sim.closed_loop import ClosedLoop, State
 from neurotrack.sim.integrate import rk4_step
 
@@ -31,11 +32,30 @@ def _finite(tree: Any) -> Array:
     return jnp.all(jnp.stack(leaves)) if leaves else jnp.asarray(True)
 
 
+def _derivative(loop: ClosedLoop, s: State, t: Array) -> tuple[State, Array, dict[str, Array]]:
+    return loop.derivative(s, t)
+
+
+def _record(loop: ClosedLoop, s: State, t: Array, u: Array, signals: dict[str, Array],
+            sdot: State | None = None) -> dict[str, Array]:
+    return loop.record(s, t, u, signals, sdot)
+
+
+# Nested jits, each traced and lowered once for all its calls with the same types: the loop's derivative (k1,
+# the RK4 stages, the last record), a record (every step's, the last) and a step (``_step_shared``: the
+# recorded first step of a record chunk, the loop over the rest). XLA inlines them, so the program compiled
+# is the one the calls traced one by one gave (bit-identical runs, checked for every bundled scenario), and a
+# scenario traces and lowers 2-4x faster, which is what a warm start (the persistent compilation cache
+# saves compiling, not tracing) spends most of its time on after importing JAX.
+_derivative_shared = jax.jit(_derivative)
+_record_shared = jax.jit(_record)
+
+
 def _continuous_step(loop: ClosedLoop, s: State, t: Array, stage_loop: bool) -> tuple[State, dict[str, Array]]:
     dt = loop.sim.dt
-    k1, u, signals = loop.derivative(s, t)
-    rec = loop.record(s, t, u, signals, k1)
-    s_next = rk4_step(lambda x, tt: loop.derivative(x, tt)[0], s, t, dt, k1=k1, stage_loop=stage_loop)
+    k1, u, signals = _derivative_shared(loop, s, t)
+    rec = _record_shared(loop, s, t, u, signals, k1)
+    s_next = rk4_step(lambda x, tt: _derivative_shared(loop, x, tt)[0], s, t, dt, k1=k1, stage_loop=stage_loop)
     return s_next, rec
 
 
@@ -45,7 +65,7 @@ def _sampled_step(loop: ClosedLoop, s: State, k: Array, stage_loop: bool) -> tup
     key = jax.random.fold_in(jax.random.PRNGKey(sim.noise_seed), k)
     noise_key, jitter_key = jax.random.split(key)
     u, cdot, signals, _ = loop.control(s, t, noise_key)
-    rec = loop.record(s, t, u, signals)
+    rec = _record_shared(loop, s, t, u, signals)
     # the new input takes over after a random latency (whole substeps); before that the old one holds
     delay = jnp.floor(jax.random.uniform(jitter_key) * sim.jitter * sim.substeps)
 
@@ -68,17 +88,22 @@ def _step(loop: ClosedLoop, s: State, k: Array, stage_loop: bool) -> tuple[State
     return _continuous_step(loop, s, k * loop.sim.dt, stage_loop)
 
 
+_step_shared = jax.jit(_step, static_argnums=3)  # see _derivative_shared
+
+
 def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False) -> dict[str, Any]:
     """The whole run as one traceable function (jit / vmap it); ``stage_loop``: see ``rk4_step``."""
     sim = loop.sim
     m, h = sim.steps_per_record, sim.base_dt  # steps per record, seconds per step
     s0 = loop.initial_state() if s0 is None else s0
+    # strongly typed from the start, as the scan would make its carry after a first trace (the chunk traced once)
+    s0 = jax.tree_util.tree_map(lambda x: jnp.asarray(x, dtype=jnp.result_type(x)), s0)
 
     def chunk(carry: tuple, j: Array) -> tuple[tuple, dict[str, Array]]:
         s, bad, j_bad = carry
         k0 = j * m
-        s1, rec = _step(loop, s, k0, stage_loop)
-        s1 = jax.lax.fori_loop(1, m, lambda i, x: _step(loop, x, k0 + i, stage_loop)[0], s1)
+        s1, rec = _step_shared(loop, s, k0, stage_loop)
+        s1 = jax.lax.fori_loop(1, m, lambda i, x: _step_shared(loop, x, k0 + i, stage_loop)[0], s1)
         now_bad = ~_finite(s1) | (jnp.max(jnp.abs(s1["plant"])) > loop.sim.divergence_limit)
         newly = now_bad & ~bad
         s_keep = jax.tree_util.tree_map(lambda a, b: jnp.where(bad | now_bad, a, b), s, s1)
@@ -86,13 +111,13 @@ def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False
 
     init = (s0, jnp.asarray(False), jnp.asarray(sim.n_records, dtype=jnp.int32))
     (s_end, bad, j_bad), recs = jax.lax.scan(chunk, init, jnp.arange(sim.n_records, dtype=jnp.int32))
-    t_end = jnp.asarray(sim.n_records * m * h, float)
+    t_end = jnp.asarray(float(sim.n_records * m * h))  # weakly typed, as a step's time: one derivative trace
     if sim.mode == "sampled":
         u, _, signals, _ = loop.control(s_end, t_end)
-        last = loop.record(s_end, t_end, u, signals)
+        last = _record_shared(loop, s_end, t_end, u, signals)
     else:
-        sdot, u, signals = loop.derivative(s_end, t_end)
-        last = loop.record(s_end, t_end, u, signals, sdot)
+        sdot, u, signals = _derivative_shared(loop, s_end, t_end)
+        last = _record_shared(loop, s_end, t_end, u, signals, sdot)
     recs = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a, b[None]]), recs, last)
     return {"records": recs, "final": s_end, "diverged": bad, "diverged_record": j_bad}
 
@@ -143,28 +168,33 @@ def compiled(fn: Any, *args: Any, precision: str = "float64", wrap: Any = jax.ji
     if key in _COMPILED:
         return _COMPILED[key], 0.0
     t0 = time.perf_counter()
-    with jax.enable_x64(precision == "float64"):
+    with held_interrupts(), jax.enable_x64(precision == "float64"):  # Ctrl-C waits for the compile to end
         exe = wrap(fn).lower(*args).compile()
+    raise_if_pending()
     _COMPILED[key] = exe
     return exe, time.perf_counter() - t0
 
 
 def _timed(fn: Any, loop: ClosedLoop, s0: State, layout: tuple[int, ...] = ()) -> RawRun:
     """Compile (cached) and run. ``layout`` (batches): the leading batch axis becomes (devices, blocks,
-    block) or (blocks, block); with several devices the program is pmapped over the first axis."""
+    block) or (blocks, block); ``fn`` then runs one block (the devices' share with several devices, when it
+    is pmapped over the first axis), once per block."""
     precision = loop.sim.precision
     args = (to_precision(loop, precision), to_precision(s0, precision))
     n = np.shape(jax.tree_util.tree_leaves(s0)[0])[0] if layout else 0
+    blocks = [args]
     if layout:
         args = jax.tree_util.tree_map(lambda a: _split(a, layout), args)
+        blocks = [jax.tree_util.tree_map(lambda a, b=b: _block(a, b, len(layout)), args) for b in range(layout[-2])]
     wrap = jax.pmap if len(layout) == 3 else jax.jit
-    exe, t_compile = compiled(fn, *args, precision=precision, wrap=wrap)
+    exe, t_compile = compiled(fn, *blocks[0], precision=precision, wrap=wrap)
     t0 = time.perf_counter()
     with jax.enable_x64(precision == "float64"):
-        out = jax.block_until_ready(exe(*args))
+        outs = [jax.block_until_ready(exe(*b)) for b in blocks]  # one at a time: blocks sized for a core's caches
     wall = time.perf_counter() - t0  # the run; merging and conversion to float64 below are not timed
+    out = outs[0]
     if layout:
-        out = jax.tree_util.tree_map(lambda a: _merge(a, len(layout))[:n], out)
+        out = jax.tree_util.tree_map(lambda *a: _merge(np.stack(a, axis=len(layout) - 2), len(layout))[:n], *outs)
     out = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float64) if np.issubdtype(np.asarray(a).dtype, np.floating)
                                  else np.asarray(a), out)
     return RawRun(records={k: np.asarray(v) for k, v in out["records"].items()},
@@ -196,9 +226,11 @@ def simulate(loop: ClosedLoop) -> RawRun:
 
 
 def _batched_run(loops: ClosedLoop, s0: State) -> dict[str, Any]:
-    """Runs laid out (blocks, block, ...): blocks one after another, the runs of a block vmapped.
-    RK4 stages as a loop: as fast as unrolled in a batch, and compiled in half the time."""
-    return jax.lax.map(lambda a: jax.vmap(lambda lp, x: run_loop(lp, x, stage_loop=True))(*a), (loops, s0))
+    """One block of runs (block, ...), vmapped. RK4 stages as a loop: as fast as unrolled in a batch, and
+    compiled in half the time. The blocks of a batch are calls of this one program, not a ``lax.map`` in
+    it: a loop around the runs' loops made XLA compile 3-4x longer (1000 runs of ``wmr-dnn-indirect``:
+    70 s as 8 blocks of 63 per core, 24 s as one), and compiling stays the same whatever the batch size."""
+    return jax.vmap(lambda lp, x: run_loop(lp, x, stage_loop=True))(loops, s0)
 
 
 def stack(loops: list[ClosedLoop]) -> ClosedLoop:
@@ -220,6 +252,11 @@ def _merge(a: Any, lead: int) -> np.ndarray:
     """(*layout, ...) -> (prod(layout), ...): the ``lead`` leading axes into one."""
     a = np.asarray(a)
     return a.reshape(int(np.prod(a.shape[:lead])), *a.shape[lead:])
+
+
+def _block(a: np.ndarray, b: int, lead: int) -> np.ndarray:
+    """Block ``b`` of a split array: (devices, block, ...) of (devices, blocks, block, ...), or (block, ...)."""
+    return a[:, b] if lead == 3 else a[b]
 
 
 def host_devices() -> int:
