@@ -70,3 +70,9 @@ def test_diverged_run_exits_3_and_keeps_results(tmp_path):
     rows = (tmp_path / "timeseries.csv").read_text().splitlines()
     assert len(rows) > 1 and "nan" not in rows[-1].lower()
     assert "diverged at t" in out.stderr and "diverged at t" not in out.stdout  # the warning on stderr
+
+
+def test_help_is_plain_text_without_type_tags_on_flags():
+    out = cli("run", "--help")
+    assert out.returncode == 0 and "--no-plots" in out.stdout and "KEY=VALUE" in out.stdout
+    assert "<bool>" not in out.stdout and "\x1b[" not in out.stdout

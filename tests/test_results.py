@@ -122,3 +122,9 @@ def test_save_writes_metrics_timeseries_and_scenario_without_figures(tmp_path):
     assert (out / "scenario.toml").read_text() == 'name = "hand"\n'
     # without a scenario text there is nothing to write for it
     assert [p.name for p in _result().save(tmp_path / "bare", plots=False)] == ["metrics.json", "timeseries.csv"]
+
+
+def test_plot_creates_the_directory_it_is_given(tmp_path):
+    out = tmp_path / "figs" / "new"   # the README's res.plot("figs/") on a fresh checkout
+    made = _result().plot(out)
+    assert made and all(p.parent == out and p.suffix == ".png" and p.stat().st_size > 0 for p in made)

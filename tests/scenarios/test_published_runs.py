@@ -1,0 +1,58 @@
+"""Every bundled scenario ends where it ended before the architecture changed (the controller's model apart
+from the truth, the one-way layers, the engine's nested jits): the final plant states recorded on main at
+d8475db, to 1e-12. A rewrite that only rounds differently (e.g. r/√s becoming r·rsqrt(s)) moves the chaotic
+and the long runs by far more than that, and fails here."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from neurotrack.runner import run_scenario
+
+FINAL_PLANT_STATE = {
+    "mecanum-tlnac": [
+        -3.919245422710728e-06, 1.0000014315490373, -12.566368076370113,
+        0.4188776911211549, 7.870280869819648e-06, -0.41885090155829036,
+    ],
+    "mecanum-tlnac-wheels": [
+        0.16657708702963672, -0.9767259716670716, -15.668185394659487,
+        -0.30478546588594213, -0.014866364987259356, -1.008638256067595,
+    ],
+    "pendulum-rnn-pi": [
+        -0.0904040511976474, -0.103105198218916, -0.18341205974705366,
+        -0.1864340265352368,
+    ],
+    "pendulum-rnn-pi-scalar-gains": [
+        -1.404015271772392, -2.1817908695507, 0.5553178548701401,
+        0.5528702724779232,
+    ],
+    "wmr-dnn-indirect": [
+        0.5003248571027678, -1.2299836567007621e-05, 32.98998214763207,
+        0.31449876300176755, 3.1356438240055096,
+    ],
+    "wmr-dnn-indirect-paper-gains": [
+        0.5180719594911632, 0.005846663069423549, 32.98352614334879,
+        0.36109904227848305, 3.165008401169846,
+    ],
+    "wmr-mlp-computed-torque": [
+        14.007352986366849, 11.00813015263653, 0.7810226758883239,
+        0.2782924296756397, -0.0016849983573724273,
+    ],
+    "wmr-mlp-computed-torque-paper-gains": [
+        12.07594159497783, 9.185121624190181, 0.815048457080416,
+        0.30923487116757165, -0.00385784686766085,
+    ],
+    "wmr-torque-rbf": [
+        4.712190979775962, 3.00758814900307, 3.1414992157134436,
+        0.0002761223225137268, -0.0004951959295390885,
+    ],
+}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", sorted(FINAL_PLANT_STATE))
+def test_the_published_run_ends_where_it_did(name):
+    res = run_scenario(name)
+    final = np.asarray(res.final_state["plant"])
+    np.testing.assert_allclose(final, FINAL_PLANT_STATE[name], rtol=1e-12, atol=1e-15)
