@@ -89,10 +89,9 @@ class DNNIdentifier(ExcitationFields, Controller):
     def check_model(self, where: str) -> None:
         self.check_excitation(self._sizes()[1], where)
 
-    def network_form(self, plant: Plant | None = None) -> str:
-        """The network's form on ``plant`` (default: the controller's model)."""
-        plant = self.model if plant is None else plant
-        return subsystem(plant.kind).form if self.form == "auto" else self.form
+    def network_form(self) -> str:
+        """The network's form on the plant the controller's model is of."""
+        return subsystem(self.model.kind).form if self.form == "auto" else self.form
 
     def _sizes(self) -> tuple[int, int]:
         plant = self.model

@@ -4,9 +4,6 @@ and resumed by a rerun. A real scheduler and worker as processes on 127.0.0.1, e
 
 from __future__ import annotations
 
-import contextlib
-import json
-import os
 import signal
 import subprocess
 import sys
@@ -15,8 +12,8 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
+from dask_processes import env, scheduler, start, stop
 
-import neurotrack
 from neurotrack.workflows.sweep import SweepManifest, run_sweep
 from neurotrack.workflows.sweep.store import SweepStore, check_chunk
 
@@ -31,55 +28,22 @@ SPEC = ["sweep", NAME, "--samples", str(SAMPLES), "--chunk", str(CHUNK), "--seed
         "--set", SETS[0], "--set", SETS[1], "--no-plots"]
 
 
-def env(cache: Path) -> dict[str, str]:
-    src = str(Path(neurotrack.__file__).resolve().parents[1])
-    return {**os.environ, "PYTHONPATH": os.pathsep.join([src, os.environ.get("PYTHONPATH", "")]),
-            "JAX_COMPILATION_CACHE_DIR": str(cache), "MPLBACKEND": "Agg", "NEUROTRACK_DASK_TIMEOUT_S": str(TIMEOUT_S)}
-
-
-def start(args: list[str], cache: Path, log: Path, module: bool = True) -> subprocess.Popen:
-    """A process in a session of its own, so that it is signalled as a group."""
-    with open(log, "w") as fh:
-        return subprocess.Popen([sys.executable, *(["-m"] if module else []), *args], env=env(cache), stdout=fh,
-                                stderr=subprocess.STDOUT, start_new_session=True)
-
-
-def stop(proc: subprocess.Popen, sig: int = signal.SIGTERM) -> None:
-    if proc.poll() is None:
-        os.killpg(proc.pid, sig)
-        with contextlib.suppress(subprocess.TimeoutExpired):
-            proc.wait(timeout=20)
-    with contextlib.suppress(ProcessLookupError):
-        os.killpg(proc.pid, signal.SIGKILL)
-    proc.wait(timeout=20)
-
-
 @pytest.fixture(scope="module")
 def cache(tmp_path_factory) -> Path:
     return tmp_path_factory.getbasetemp() / "sweep-jax-cache"
 
 
 @pytest.fixture(scope="module")
-def scheduler(tmp_path_factory, cache):
+def no_worker_scheduler(tmp_path_factory, cache):
     """``dask scheduler`` on 127.0.0.1 with no worker; yields (address, scheduler file)."""
-    tmp = tmp_path_factory.mktemp("scheduler")
-    info = tmp / "scheduler.json"
-    proc = start(["dask", "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard", "--scheduler-file",
-                  str(info), "--idle-timeout", "600s"], cache, tmp / "scheduler.log")
-    try:
-        deadline = time.monotonic() + 90
-        while not info.exists() and time.monotonic() < deadline:
-            assert proc.poll() is None, (tmp / "scheduler.log").read_text()
-            time.sleep(0.1)
-        time.sleep(0.2)
-        yield json.loads(info.read_text())["address"], info
-    finally:
-        stop(proc)
+    with scheduler(tmp_path_factory.mktemp("scheduler"), cache) as found:
+        yield found
 
 
 def sweep_cli(out: Path, address: str, cache: Path) -> subprocess.Popen:
     return subprocess.Popen([sys.executable, "-m", "neurotrack.cli", *SPEC, "--out", str(out), "--scheduler",
-                             address], env=env(cache), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             address], env=env(cache, NEUROTRACK_DASK_TIMEOUT_S=str(TIMEOUT_S)),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
 def error_line(stderr: str) -> str:
@@ -88,8 +52,8 @@ def error_line(stderr: str) -> str:
     return lines[0]
 
 
-def test_a_scheduler_without_workers_fails_in_bounded_time_and_leaves_nothing(scheduler, cache, tmp_path):
-    address, _ = scheduler
+def test_a_scheduler_without_workers_fails_in_bounded_time_and_leaves_nothing(no_worker_scheduler, cache, tmp_path):
+    address, _ = no_worker_scheduler
     out = tmp_path / "sweep"
     t0 = time.monotonic()
     proc = sweep_cli(out, address, cache)
@@ -107,10 +71,10 @@ def test_a_scheduler_without_workers_fails_in_bounded_time_and_leaves_nothing(sc
     assert not out.exists() or not ({".lock", "sweep.json"} & {p.name for p in out.iterdir()})
 
 
-def test_a_sweep_whose_workers_all_die_stops_and_keeps_its_chunks(scheduler, cache, tmp_path):
+def test_a_sweep_whose_workers_all_die_stops_and_keeps_its_chunks(no_worker_scheduler, cache, tmp_path):
     from distributed import Client
 
-    address, info = scheduler
+    address, info = no_worker_scheduler
     worker = start(["dask", "worker", "--scheduler-file", str(info), "--nworkers", "1", "--nthreads", "1",
                     "--no-nanny", "--host", "127.0.0.1", "--no-dashboard", "--death-timeout", "60"], cache,
                    tmp_path / "worker.log")
