@@ -76,3 +76,20 @@ def test_help_is_plain_text_without_type_tags_on_flags():
     out = cli("run", "--help")
     assert out.returncode == 0 and "--no-plots" in out.stdout and "KEY=VALUE" in out.stdout
     assert "<bool>" not in out.stdout and "\x1b[" not in out.stdout
+
+
+def test_set_file_is_applied_before_set(tmp_path):
+    best = tmp_path / "best.toml"
+    best.write_text("[controller.gains]\nK4 = 2.5\n\n[plant]\nmass = 11.0\n")
+    shown = cli("show", "wmr-mlp-computed-torque", "--set-file", str(best), "--set", "plant.mass=12")
+    assert shown.returncode == 0, shown.stderr
+    assert "K4 = 2.5" in shown.stdout and "mass = 12.0" in shown.stdout  # the command line's --set wins
+    nope = tmp_path / "nope.toml"
+    missing = cli("run", "wmr-mlp-computed-torque", "--set-file", str(nope))
+    assert missing.returncode == 2 and missing.stderr.strip() == f"error: --set-file {nope}: no such file"
+    (tmp_path / "bad.toml").write_text("K4 = = 2\n")
+    bad = cli("show", "wmr-mlp-computed-torque", "--set-file", str(tmp_path / "bad.toml"))
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1 and "not a TOML file" in bad.stderr
+    (tmp_path / "unknown.toml").write_text("[controller.gains]\nK99 = 1.0\n")
+    unknown = cli("show", "wmr-mlp-computed-torque", "--set-file", str(tmp_path / "unknown.toml"))
+    assert unknown.returncode == 2 and "K99" in unknown.stderr

@@ -17,7 +17,7 @@ LAYERS = [
     ("engine", ("sim",)),
     ("scenarios", ("scenarios",)),
     ("core", ("metrics", "results", "result_set", "plotting", "runner", "outdir")),
-    ("workflows", ("workflows",)),
+    ("workflows", ("workflows", "runtime", "envs")),
     ("commands", ("commands", "cli")),
 ]
 RANK = {top: i for i, (_, tops) in enumerate(LAYERS) for top in tops}

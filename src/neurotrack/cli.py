@@ -18,6 +18,16 @@ app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_
 NameArg = Annotated[str, typer.Argument(metavar="NAME", help="bundled scenario name or TOML file")]
 SetOpt = Annotated[list[str] | None, typer.Option("--set", metavar="KEY=VALUE",
                                                   help="dotted override KEY=VALUE (repeatable)")]
+SetFileOpt = Annotated[Path | None, typer.Option("--set-file", metavar="FILE",
+                                                 help="TOML file of overrides (e.g. a tune's best.toml), "
+                                                      "applied before --set")]
+
+
+def overrides(set_: list[str] | None, set_file: Path | None) -> list:
+    """--set-file's pairs, then --set's: a --set on the command line wins."""
+    from neurotrack.scenarios.loader import read_set_file
+
+    return [*(read_set_file(set_file) if set_file is not None else []), *(set_ or [])]
 
 
 @app.command("list")
@@ -30,15 +40,15 @@ def list_cmd() -> None:
 
 
 @app.command()
-def show(name: NameArg, set_: SetOpt = None) -> None:
+def show(name: NameArg, set_: SetOpt = None, set_file: SetFileOpt = None) -> None:
     """The resolved scenario (every default filled in) as TOML."""
     from neurotrack.scenarios import load_scenario
 
-    typer.echo(load_scenario(name, set_ or []).to_toml())
+    typer.echo(load_scenario(name, overrides(set_, set_file)).to_toml())
 
 
 @app.command()
-def run(name: NameArg, set_: SetOpt = None,
+def run(name: NameArg, set_: SetOpt = None, set_file: SetFileOpt = None,
         out: Annotated[Path | None, typer.Option(metavar="DIR",
                                                  help="directory for metrics, time series, figures")] = None,
         no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the PNG figures")] = False) -> None:
@@ -48,7 +58,7 @@ def run(name: NameArg, set_: SetOpt = None,
     from neurotrack.runner import run_scenario
 
     with output_dir(out) as tmp:  # --out checked and locked before the run, written whole or not at all
-        result = run_scenario(name, set_ or [])
+        result = run_scenario(name, overrides(set_, set_file))
         print_run(result.metrics())
         if tmp is not None:
             result.save(tmp, plots=not no_plots)

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from neurotrack.results import Result
 from neurotrack.scenarios.loader import Scenario, load_scenario
 from neurotrack.sim.budget import runs_that_fit
 from neurotrack.sim.simulate import simulate, simulate_batch, stack
 
 
-def run_scenario(scenario: Scenario | str, overrides: list[str] | None = None) -> Result:
+def run_scenario(scenario: Scenario | str, overrides: list[str] | list[tuple[str, Any]] | None = None) -> Result:
     """Run one scenario (by name/path with overrides, or already built); its records must fit in memory."""
     sc = load_scenario(scenario, overrides) if isinstance(scenario, str) else scenario
     runs_that_fit(sc.loop)

@@ -1,7 +1,8 @@
 """Scenarios: TOML files found by name, dotted ``--set`` overrides, built into a ClosedLoop.
 
-A scenario has ``name``, ``description``, optional ``notes`` (documented choices) and ``variants``
-(labelled override sets for ``compare``), and the tables ``sim``, ``plant``, ``controller``,
+A scenario has ``name``, ``description``, optional ``notes`` (documented choices), ``variants``
+(labelled override sets for ``compare``) and ``tune`` (the default search space of ``neurotrack tune``),
+and the tables ``sim``, ``plant``, ``controller``,
 ``reference``. Setting a ``*.kind`` to a new kind resets that table to the new kind's defaults before
 the other overrides apply, so ``--set reference.kind=circle --set reference.radius=2`` works on any
 scenario.
@@ -16,6 +17,7 @@ sets them apart. So ``--set plant.mass=13`` changes the robot and not what the c
 from __future__ import annotations
 
 import copy
+import dataclasses
 import tomllib
 from dataclasses import dataclass
 from importlib import resources
@@ -33,7 +35,7 @@ from neurotrack.registry import lookup
 from neurotrack.sim.closed_loop import ClosedLoop, SimSettings
 
 SECTIONS = ("sim", "plant", "controller", "reference")
-TOP_KEYS = ("name", "description", "notes", "variants", *SECTIONS)
+TOP_KEYS = ("name", "description", "notes", "variants", "tune", *SECTIONS)
 NOMINAL = "_nominal_plant"  # the [plant] table before plant.* overrides: what the controller's model starts from
 
 
@@ -45,12 +47,13 @@ class Scenario:
     variants: list[dict[str, Any]]
     table: dict[str, Any]  # the resolved tables, every default filled in
     loop: ClosedLoop
+    tune: dict[str, Any] = dataclasses.field(default_factory=dict)  # the [tune] table as written
 
     def to_toml(self) -> str:
         import tomli_w
 
         doc = {"name": self.name, "description": self.description, "notes": self.notes,
-               "variants": self.variants, **self.table}
+               "variants": self.variants, "tune": self.tune, **self.table}
         return tomli_w.dumps({k: v for k, v in doc.items() if v not in ({}, [])})
 
 
@@ -108,6 +111,22 @@ def parse_override(text: str) -> tuple[str, Any]:
     except tomllib.TOMLDecodeError:
         value = raw
     return key, value
+
+
+def read_set_file(path: str | Path) -> list[tuple[str, Any]]:
+    """The overrides of a TOML file of tables (``[controller.gains]`` / ``K4 = 2.0``, as ``neurotrack tune``
+    writes ``best.toml``) as dotted pairs, applied like ``--set`` in the file's order."""
+    p = Path(path)
+    try:
+        doc = tomllib.loads(p.read_text())
+    except FileNotFoundError:
+        raise ConfigError(f"--set-file {p}: no such file") from None
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as exc:
+        raise ConfigError(f"--set-file {p}: not a TOML file ({exc})") from None
+    pairs = list(flatten_table(doc).items())
+    if not pairs:
+        raise ConfigError(f"--set-file {p}: holds no KEY = VALUE")
+    return pairs
 
 
 def apply_overrides(doc: dict[str, Any], overrides: list[str] | list[tuple[str, Any]]) -> dict[str, Any]:
@@ -180,8 +199,11 @@ def build_scenario(doc: dict[str, Any], source: str = "scenario") -> Scenario:
     variants = doc.get("variants", [])
     if not isinstance(variants, list) or not all(isinstance(v, dict) and "label" in v for v in variants):
         raise ConfigError(f"{source}: 'variants' must be a list of tables with a 'label'")
+    tune = doc.get("tune", {})
+    if not isinstance(tune, dict):
+        raise ConfigError(f"{source}: 'tune' must be a table (the default search space of neurotrack tune)")
     return Scenario(name=str(doc.get("name", source)), description=str(doc.get("description", "")).strip(),
-                    notes=notes, variants=variants, table=table, loop=loop)
+                    notes=notes, variants=variants, table=table, loop=loop, tune=tune)
 
 
 def _controller_model(plant: Plant, keys: tuple[str, ...], nominal: Any, given: Any) -> Plant:
@@ -209,7 +231,7 @@ def _check_reference_fits(ref: Any, plant: Any, ctrl: Any) -> None:
                               f"{', '.join(missing)} (it gives: {', '.join(ref.sample_keys) or 'nothing'})")
 
 
-def load_scenario(name: str, overrides: list[str] | None = None) -> Scenario:
+def load_scenario(name: str, overrides: list[str] | list[tuple[str, Any]] | None = None) -> Scenario:
     """Find, override and build a scenario by bundled name or file path."""
     doc = find_scenario(name)
     doc.setdefault("name", Path(name).stem)
