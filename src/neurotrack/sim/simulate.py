@@ -59,14 +59,21 @@ def _continuous_step(loop: ClosedLoop, s: State, t: Array, stage_loop: bool) -> 
     return s_next, rec
 
 
-def _sampled_step(loop: ClosedLoop, s: State, k: Array, stage_loop: bool) -> tuple[State, dict[str, Array]]:
+def period_keys(loop: ClosedLoop, k: Array) -> tuple[Array, Array]:
+    """The measurement-noise and latency-jitter keys of controller period ``k`` (seeded by ``sim.noise_seed``)."""
+    key = jax.random.fold_in(jax.random.PRNGKey(loop.sim.noise_seed), k)
+    noise_key, jitter_key = jax.random.split(key)
+    return noise_key, jitter_key
+
+
+def hold_period(loop: ClosedLoop, s: State, u: Array, k: Array, jitter_key: Array,
+                stage_loop: bool = False) -> State:
+    """Plant and reference moved over controller period ``k`` (``sample_time/dt`` RK4 substeps) with ``u`` on
+    zero-order hold: the new input takes over after a random latency (whole substeps), before that the last
+    period's (``s["hold"]``) holds. Returns ``{"plant", "ref"}``; the runtime, the environments and the
+    sampled run share it."""
     sim = loop.sim
     t = k * sim.sample_time
-    key = jax.random.fold_in(jax.random.PRNGKey(sim.noise_seed), k)
-    noise_key, jitter_key = jax.random.split(key)
-    u, cdot, signals, _ = loop.control(s, t, noise_key)
-    rec = _record_shared(loop, s, t, u, signals)
-    # the new input takes over after a random latency (whole substeps); before that the old one holds
     delay = jnp.floor(jax.random.uniform(jitter_key) * sim.jitter * sim.substeps)
 
     def held(x: State, tt: Array, v: Array) -> State:
@@ -76,7 +83,16 @@ def _sampled_step(loop: ClosedLoop, s: State, k: Array, stage_loop: bool) -> tup
         v = jnp.where(i < delay, s["hold"], u)
         return rk4_step(lambda xx, tt: held(xx, tt, v), x, t + i * sim.dt, sim.dt, stage_loop=stage_loop)
 
-    moved = jax.lax.fori_loop(0, sim.substeps, sub, {"plant": s["plant"], "ref": s["ref"]})
+    return jax.lax.fori_loop(0, sim.substeps, sub, {"plant": s["plant"], "ref": s["ref"]})
+
+
+def _sampled_step(loop: ClosedLoop, s: State, k: Array, stage_loop: bool) -> tuple[State, dict[str, Array]]:
+    sim = loop.sim
+    t = k * sim.sample_time
+    noise_key, jitter_key = period_keys(loop, k)
+    u, cdot, signals, _ = loop.control(s, t, noise_key)
+    rec = _record_shared(loop, s, t, u, signals)
+    moved = hold_period(loop, s, u, k, jitter_key, stage_loop)
     ctrl = loop.controller.update(s["ctrl"], cdot, sim.sample_time)
     return {"plant": moved["plant"], "ctrl": ctrl, "ref": moved["ref"], "hold": u}, rec
 
