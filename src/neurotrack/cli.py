@@ -51,12 +51,21 @@ def show(name: NameArg, set_: SetOpt = None, set_file: SetFileOpt = None) -> Non
 def run(name: NameArg, set_: SetOpt = None, set_file: SetFileOpt = None,
         out: Annotated[Path | None, typer.Option(metavar="DIR",
                                                  help="directory for metrics, time series, figures")] = None,
-        no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the PNG figures")] = False) -> None:
+        no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the PNG figures")] = False,
+        report: Annotated[bool, typer.Option("--report", help="also write DIR/report.html: plots, tables, "
+                                             "animation, in one file that opens offline")] = False) -> None:
     """Run a scenario, print its metrics, write results into --out."""
     from neurotrack.commands._console import print_run
+    from neurotrack.errors import ConfigError
     from neurotrack.outdir import output_dir
     from neurotrack.runner import run_scenario
 
+    if report:
+        from neurotrack.commands.report import require_report_extras
+
+        if out is None:
+            raise ConfigError("--report: needs --out DIR (the report is DIR/report.html)")
+        require_report_extras("--report")
     with output_dir(out) as tmp:  # --out checked and locked before the run, written whole or not at all
         result = run_scenario(name, overrides(set_, set_file))
         print_run(result.metrics())
@@ -64,6 +73,10 @@ def run(name: NameArg, set_: SetOpt = None, set_file: SetFileOpt = None,
             result.save(tmp, plots=not no_plots)
     if out is not None:
         typer.echo(f"wrote {out}/")
+    if report:  # after the results are in place: a report that fails takes nothing with it
+        from neurotrack.workflows.report import write_report
+
+        typer.echo(f"wrote {write_report(out)}")
     if result.diverged:
         raise typer.Exit(3)
 

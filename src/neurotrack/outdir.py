@@ -22,7 +22,8 @@ from neurotrack.errors import ConfigError
 from neurotrack.interrupts import raise_if_pending
 
 # files by which a directory is recognised as neurotrack's own output (safe to replace as a whole)
-MARKERS = ("metrics.json", "comparison.csv", "identify.json", "replay.json", "results.csv")
+MARKERS = ("metrics.json", "comparison.csv", "identify.json", "replay.json", "results.csv", "export.json",
+           "ablation.csv")
 
 
 def check_out(path: str | Path, option: str = "--out") -> Path:

@@ -1,14 +1,101 @@
-"""Paper-style figures of a Result, chosen by the signals it has (headless Agg backend)."""
+"""Paper-style figures of a Result, chosen by the signals it has (headless Agg backend), and the units of signals.
+
+Every axis carries its unit: ``signal_unit`` knows the unit of each named signal, and of its derived names
+(``e_x`` is x's error, ``x_r`` its reference, ``eid_v``/``xnn_v`` an identifier's error and estimate of v,
+``ie_q1`` the integral of q1's error), the plant deciding where a name's unit depends on it (``u1`` is a
+voltage on the Mecanum robot, unitless on the DNN plant). ``input_limits`` reads a plant's actuator limits
+off its own ``saturate``.
+"""
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
 from typing import Any
 
 import matplotlib
+import numpy as np
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+
+# the units of signals whose meaning does not depend on the plant (result_set.UNITS, which the overlaid figures
+# read, holds the first of these; the generic u1, u2, ... are the plant's business: see PLANT_UNITS)
+UNITS = {"t": "s", "x": "m", "y": "m", "theta": "rad", "q1": "rad", "q2": "rad", "dq1": "rad/s", "dq2": "rad/s",
+         "w1": "rad/s", "w2": "rad/s", "w3": "rad/s", "w4": "rad/s",
+         "tau_r": "N m", "tau_l": "N m", "tau1": "N m", "tau2": "N m",
+         "v": "m/s", "omega": "rad/s", "v_c": "m/s", "omega_c": "rad/s", "v_norm": "m/s",
+         "xdot": "m/s", "ydot": "m/s", "thetadot": "rad/s", "w_right": "rad/s", "w_left": "rad/s",
+         "w_c_right": "rad/s", "w_c_left": "rad/s", "ec_right": "rad/s", "ec_left": "rad/s",
+         "ec_v": "m/s", "ec_omega": "rad/s", "tau_nn_r": "N m", "tau_nn_l": "N m"}
+PLANT_UNITS = {"mecanum": {"u1": "V", "u2": "V", "u3": "V", "u4": "V", "tau_x": "N", "tau_y": "N",
+                           "tau_theta": "N m", "f_hat_x": "N", "f_hat_y": "N", "f_hat_theta": "N m"},
+               "diffdrive": {"f_hat_v": "N", "f_hat_omega": "N m"}}
+PREFIXES = ("e_", "eid_", "xnn_")   # same unit as the signal they are of
+BIG = 1e12                          # an input this large is limited by any actuator that has a limit
+
+
+def signal_unit(name: str, plant_kind: str | None = None) -> str | None:
+    """The unit of signal ``name`` (None when it has none or it is not known)."""
+    table = {**UNITS, **PLANT_UNITS.get(plant_kind or "", {})}
+    if name in table:
+        return table[name]
+    if name.startswith("ie_"):  # ∫e dt
+        inner = signal_unit(name[3:], plant_kind)
+        return f"{inner} s" if inner else None
+    for p in PREFIXES:
+        if name.startswith(p):
+            return signal_unit(name[len(p):], plant_kind)
+    if name.endswith("_r"):
+        return signal_unit(name[:-2], plant_kind)
+    return None
+
+
+def axis_label(name: str, plant_kind: str | None = None) -> str:
+    """``"e_x (m)"``; the bare name when no unit is known."""
+    unit = signal_unit(name, plant_kind)
+    return f"{name} ({unit})" if unit else name
+
+
+def plant_kind_of(scenario_toml: str | None) -> str | None:
+    """The plant's kind named in a resolved scenario's TOML (None without one)."""
+    if not scenario_toml:
+        return None
+    try:
+        kind = tomllib.loads(scenario_toml).get("plant", {}).get("kind")
+    except tomllib.TOMLDecodeError:
+        return None
+    return kind if isinstance(kind, str) else None
+
+
+def input_limits(plant: Any) -> dict[str, tuple[float, float]]:
+    """{input: (lower, upper)} for each input ``plant.saturate`` limits (a huge input each way, what comes out)."""
+    n = len(plant.input_names)
+    hi = np.asarray(plant.saturate(np.full(n, BIG)), float)
+    lo = np.asarray(plant.saturate(np.full(n, -BIG)), float)
+    return {name: (float(lo[i]), float(hi[i])) for i, name in enumerate(plant.input_names)
+            if abs(hi[i]) < BIG / 10 or abs(lo[i]) < BIG / 10}
+
+
+def plant_from_toml(scenario_toml: str | None) -> Any:
+    """The plant described in a resolved scenario's TOML (None when there is none or it cannot be built)."""
+    if not scenario_toml:
+        return None
+    import neurotrack.plants  # noqa: F401  (the bundled plants register themselves)
+    from neurotrack.description import build
+    from neurotrack.errors import ConfigError
+    from neurotrack.registry import lookup
+
+    try:
+        table = tomllib.loads(scenario_toml)["plant"]
+        return build(lookup("plant", table["kind"], "plant.kind"), table, "plant")
+    except (KeyError, TypeError, ConfigError, tomllib.TOMLDecodeError):
+        return None
+
+
+def weight_norms(names: Any) -> list[str]:
+    """The ``norm_*`` signals of adaptive weights and estimates (error norms such as norm_e, norm_ec left out)."""
+    return sorted(n for n in names if n.startswith("norm_") and not n.startswith("norm_e"))
 
 
 def save_figure(fig: Any, out: Path | None, name: str, made: list) -> None:
@@ -23,70 +110,108 @@ def save_figure(fig: Any, out: Path | None, name: str, made: list) -> None:
     made.append(path)
 
 
-def _lines(ax: Any, t: Any, signals: dict, names: list[str], ylabel: str) -> None:
-    for n in names:
-        ax.plot(t, signals[n], label=n)
-    ax.set_xlabel("t (s)")
-    ax.set_ylabel(ylabel)
+def _stacked(t: Any, s: dict, names: list[str], kind: str | None, title: str,
+             limits: dict[str, tuple[float, float]] | None = None) -> Any:
+    """One axis per signal, a shared time axis labelled once, units on every axis."""
+    fig, axes = plt.subplots(len(names), 1, figsize=(7, 1.7 * len(names) + 0.7), sharex=True, squeeze=False)
+    for ax, n in zip(axes[:, 0], names, strict=True):
+        ax.plot(t, s[n], lw=1.1)
+        for bound in (limits or {}).get(n, ()):
+            ax.axhline(bound, color="0.35", ls="--", lw=0.9)
+        ax.set_ylabel(axis_label(n, kind))
+        ax.grid(True, alpha=0.3)
+    if limits and any(n in limits for n in names):
+        axes[0, 0].plot([], [], color="0.35", ls="--", lw=0.9, label="actuator limit")
+        axes[0, 0].legend(fontsize=8, loc="upper right")
+    axes[0, 0].set_title(title)
+    axes[-1, 0].set_xlabel(axis_label("t"))
+    return fig
+
+
+def _path(res: Any, kind: str | None) -> Any:
+    s = res.signals
+    fig, ax = plt.subplots(figsize=(5.5, 5))
+    ax.plot(s["x_r"], s["y_r"], "k-", lw=1.2, label="reference")
+    ax.plot(s["x"], s["y"], "--", lw=1.2, label="robot")
+    ax.plot(s["x"][0], s["y"][0], "o", ms=4, label="robot at t = 0")
+    ax.set_xlabel(axis_label("x", kind))
+    ax.set_ylabel(axis_label("y", kind))
+    ax.axis("equal")
     ax.grid(True, alpha=0.3)
-    if names:
+    ax.legend(fontsize=8)
+    ax.set_title(f"{res.scenario}: path")
+    return fig
+
+
+def _lyapunov(res: Any) -> Any:
+    s, t = res.signals, res.t
+    rate = "lyapunov_dot" in s
+    fig, axes = plt.subplots(2 if rate else 1, 1, figsize=(7, 5.2 if rate else 3.2), sharex=True, squeeze=False)
+    ax = axes[0, 0]
+    V = np.asarray(s["lyapunov"], float)
+    if np.all(V > 0):
+        ax.semilogy(t, V)
+    else:
+        ax.plot(t, V)
+    ax.set_ylabel("V")
+    ax.grid(True, alpha=0.3)
+    ax.set_title(f"{res.scenario}: Lyapunov candidate")
+    if rate:
+        axes[1, 0].plot(t, s["lyapunov_dot"], lw=1.0)
+        axes[1, 0].axhline(0.0, color="0.35", lw=0.8)
+        axes[1, 0].set_ylabel("dV/dt (1/s)")
+        axes[1, 0].grid(True, alpha=0.3)
+    axes[-1, 0].set_xlabel(axis_label("t"))
+    return fig
+
+
+def _phase(res: Any, pairs: list[tuple[str, str]], kind: str | None) -> Any:
+    s = res.signals
+    fig, axes = plt.subplots(1, len(pairs), figsize=(5 * len(pairs), 4.5), squeeze=False)
+    for ax, (q, dq) in zip(axes[0], pairs, strict=True):
+        ax.plot(s[f"{q}_r"], s[f"{dq}_r"], "k-", lw=0.8, label="reference")
+        ax.plot(s[q], s[dq], "--", lw=0.8, label="plant")
+        ax.set_xlabel(axis_label(q, kind))
+        ax.set_ylabel(axis_label(dq, kind))
+        ax.grid(True, alpha=0.3)
         ax.legend(fontsize=8)
+    fig.suptitle(f"{res.scenario}: phase portraits")
+    return fig
 
 
 def plot_result(res: Any, out_dir: str | Path | None = None) -> list[Any]:
-    """x–y path, tracking errors, inputs, weight norms, Lyapunov trace, phase portraits."""
+    """x–y path, tracking errors, inputs (with the actuator limits), weight norms, Lyapunov trace, phase portraits."""
     s, t = res.signals, res.t
     out = Path(out_dir) if out_dir is not None else None
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
     made: list[Any] = []
+    kind = plant_kind_of(res.scenario_toml)
     if {"x", "y", "x_r", "y_r"} <= s.keys():
-        fig, ax = plt.subplots(figsize=(5.5, 5))
-        ax.plot(s["x_r"], s["y_r"], "k-", lw=1.2, label="reference")
-        ax.plot(s["x"], s["y"], "--", lw=1.2, label="robot")
-        ax.plot(s["x"][0], s["y"][0], "o", ms=4, label="start")
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
-        ax.axis("equal")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-        ax.set_title(res.scenario)
-        save_figure(fig, out, "path", made)
-    errs = [f"e_{n}" for n in res.tracked]
+        save_figure(_path(res, kind), out, "path", made)
+    errs = [f"e_{n}" for n in res.tracked if f"e_{n}" in s]
     if errs:
-        fig, axes = plt.subplots(len(errs), 1, figsize=(7, 1.8 * len(errs) + 0.6), sharex=True, squeeze=False)
-        for ax, n in zip(axes[:, 0], errs, strict=True):
-            _lines(ax, t, s, [n], n)
-        axes[0, 0].set_title(f"{res.scenario}: tracking errors (reference − actual)")
-        save_figure(fig, out, "errors", made)
-    if res.inputs:
-        fig, ax = plt.subplots(figsize=(7, 3.2))
-        _lines(ax, t, s, list(res.inputs), "input")
-        ax.set_title("control inputs")
-        save_figure(fig, out, "inputs", made)
-    norms = sorted(k for k in s if k.startswith("norm_"))
+        title = f"{res.scenario}: tracking errors (reference − actual)"
+        save_figure(_stacked(t, s, errs, kind, title), out, "errors", made)
+    inputs = [n for n in res.inputs if n in s]
+    if inputs:
+        plant = plant_from_toml(res.scenario_toml)
+        limits = input_limits(plant) if plant is not None else {}
+        save_figure(_stacked(t, s, inputs, kind, f"{res.scenario}: control inputs", limits), out, "inputs", made)
+    norms = weight_norms(s)
     if norms:
         fig, ax = plt.subplots(figsize=(7, 3.2))
-        _lines(ax, t, s, norms, "‖weights‖")
-        ax.set_title("weight norms")
-        save_figure(fig, out, "weights", made)
-    if "lyapunov" in s and abs(s["lyapunov"]).max() > 0:
-        fig, ax = plt.subplots(figsize=(7, 3.2))
-        ax.semilogy(t, abs(s["lyapunov"]) + 1e-300)
-        ax.set_xlabel("t (s)")
-        ax.set_ylabel("V")
+        for n in norms:
+            ax.plot(t, s[n], label=n)
+        ax.set_xlabel(axis_label("t"))
+        ax.set_ylabel("Frobenius norm")
         ax.grid(True, alpha=0.3)
-        ax.set_title("Lyapunov candidate")
-        save_figure(fig, out, "lyapunov", made)
+        ax.legend(fontsize=8)
+        ax.set_title(f"{res.scenario}: adaptive weights and estimates")
+        save_figure(fig, out, "weights", made)
+    if "lyapunov" in s and np.abs(s["lyapunov"]).max() > 0:
+        save_figure(_lyapunov(res), out, "lyapunov", made)
     pairs = [(q, f"d{q}") for q in ("q1", "q2") if {q, f"d{q}", f"{q}_r", f"d{q}_r"} <= s.keys()]
     if pairs:
-        fig, axes = plt.subplots(1, len(pairs), figsize=(5 * len(pairs), 4.5), squeeze=False)
-        for ax, (q, dq) in zip(axes[0], pairs, strict=True):
-            ax.plot(s[f"{q}_r"], s[f"{dq}_r"], "k-", lw=0.8, label="reference")
-            ax.plot(s[q], s[dq], "--", lw=0.8, label="plant")
-            ax.set_xlabel(q)
-            ax.set_ylabel(dq)
-            ax.grid(True, alpha=0.3)
-            ax.legend(fontsize=8)
-        save_figure(fig, out, "phase", made)
+        save_figure(_phase(res, pairs, kind), out, "phase", made)
     return made

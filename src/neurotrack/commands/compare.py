@@ -18,6 +18,8 @@ SetOpt = Annotated[list[str] | None, typer.Option("--set", metavar="KEY=VALUE",
 OutOpt = Annotated[Path | None, typer.Option(metavar="DIR",
                                              help="directory for comparison.csv, figures and DIR/<slug of label>/")]
 NoPlotsOpt = Annotated[bool, typer.Option("--no-plots", help="skip the PNG figures")]
+ReportOpt = Annotated[bool, typer.Option("--report", help="also write DIR/report.html: plots, tables, animation, "
+                                         "in one file that opens offline")]
 
 
 def _fmt(x: Any) -> str:
@@ -54,11 +56,18 @@ def print_comparison(comp: Any) -> None:
 
 def compare_cmd(name: Annotated[str, typer.Argument(metavar="NAME", help="bundled scenario name or TOML file")],
                 variant: VariantOpt = None, set_: SetOpt = None, out: OutOpt = None,
-                no_plots: NoPlotsOpt = False) -> None:
+                no_plots: NoPlotsOpt = False, report: ReportOpt = False) -> None:
     """Run labelled variants of a scenario side by side (one vmapped batch when their shapes agree)."""
+    from neurotrack.errors import ConfigError
     from neurotrack.outdir import output_dir
     from neurotrack.workflows.compare import compare, parse_variant
 
+    if report:
+        from neurotrack.commands.report import require_report_extras
+
+        if out is None:
+            raise ConfigError("--report: needs --out DIR (the report is DIR/report.html)")
+        require_report_extras("--report")
     variants = [parse_variant(v) for v in variant or []]
     with output_dir(out) as tmp:
         comp = compare(name, variants or None, set_ or [])
@@ -67,6 +76,10 @@ def compare_cmd(name: Annotated[str, typer.Argument(metavar="NAME", help="bundle
             comp.save(tmp, plots=not no_plots)
     if out is not None:
         typer.echo(f"wrote {out}/")
+    if report:  # after the results are in place: a report that fails takes nothing with it
+        from neurotrack.workflows.report import write_report
+
+        typer.echo(f"wrote {write_report(out)}")
     if comp.diverged:
         raise typer.Exit(3)
 

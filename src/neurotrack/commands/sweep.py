@@ -45,6 +45,8 @@ def sweep(
                                                        "without it the sweep runs in this process")] = None,
     no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the histogram and the worst-case figures")]
     = False,
+    report: Annotated[bool, typer.Option("--report", help="also write DIR/report.html: histograms, the table of "
+                                         "runs, the worst run animated, in one file that opens offline")] = False,
 ) -> None:
     """Monte Carlo robustness: randomized runs, a summary table, per-run Parquet; resumes in the same --out."""
     from neurotrack.commands._console import console
@@ -52,6 +54,10 @@ def sweep(
     from neurotrack.workflows.sweep import SweepManifest, run_sweep
     from neurotrack.workflows.sweep.summary import summary_table
 
+    if report:
+        from neurotrack.commands.report import require_report_extras
+
+        require_report_extras("--report")
     manifest = SweepManifest.create(name, set_ or [], vary or [], seed, samples, chunk)
     out = check_location(out or Path("runs") / f"sweep-{Path(name).stem}-{manifest.spec_id()}")  # before any work
     outcome = run_sweep(manifest, out, scheduler=scheduler, plots=not no_plots)
@@ -64,6 +70,10 @@ def sweep(
         typer.echo(f"worst: sample {summary['worst']['sample']} ({summary['worst']['why']}); "
                    f"replay: neurotrack sweep-replay {out} {summary['worst']['sample']}")
     typer.echo(f"wrote {out}/ (runs.parquet, runs.csv, summary.json{'' if no_plots else ', histogram.png, worst/'})")
+    if report:
+        from neurotrack.workflows.report import write_report
+
+        typer.echo(f"wrote {write_report(out)}")
 
 
 def sweep_replay(

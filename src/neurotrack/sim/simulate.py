@@ -32,6 +32,11 @@ def _finite(tree: Any) -> Array:
     return jnp.all(jnp.stack(leaves)) if leaves else jnp.asarray(True)
 
 
+def diverged(loop: ClosedLoop, s: State) -> Array:
+    """The divergence criterion: a non-finite leaf of the loop state, or |plant state| > ``divergence_limit``."""
+    return ~_finite(s) | (jnp.max(jnp.abs(s["plant"])) > loop.sim.divergence_limit)
+
+
 def _derivative(loop: ClosedLoop, s: State, t: Array) -> tuple[State, Array, dict[str, Array]]:
     return loop.derivative(s, t)
 
@@ -120,7 +125,7 @@ def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False
         k0 = j * m
         s1, rec = _step_shared(loop, s, k0, stage_loop)
         s1 = jax.lax.fori_loop(1, m, lambda i, x: _step_shared(loop, x, k0 + i, stage_loop)[0], s1)
-        now_bad = ~_finite(s1) | (jnp.max(jnp.abs(s1["plant"])) > loop.sim.divergence_limit)
+        now_bad = diverged(loop, s1)
         newly = now_bad & ~bad
         s_keep = jax.tree_util.tree_map(lambda a, b: jnp.where(bad | now_bad, a, b), s, s1)
         return (s_keep, bad | now_bad, jnp.where(newly, j, j_bad)), rec

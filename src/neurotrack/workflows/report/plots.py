@@ -1,0 +1,89 @@
+"""Plotly plumbing shared by every figure: one quiet template, stacked axes, thinned traces, an HTML div.
+
+Traces are thinned to at most ``MAX_POINTS`` points by keeping each bucket's minimum and maximum (an envelope:
+a chattering input keeps its extremes), and sent as float32: the numbers ride as base64 in the page.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import plotly.graph_objects as go
+import plotly.io as pio
+from plotly.subplots import make_subplots
+
+from neurotrack.plotting import signal_unit
+from neurotrack.workflows.animate.drawing import COLORS
+
+MAX_POINTS = 2400
+ROW_PX = 165      # height of one stacked axis
+REFERENCE = "#111111"
+LIMIT = "#888888"
+CONFIG = {"displaylogo": False, "responsive": True,
+          "toImageButtonOptions": {"format": "png", "scale": 2}}
+
+_axis = {"gridcolor": "#e6e9ec", "zerolinecolor": "#c3c9cf", "linecolor": "#9aa3ab", "showline": True,
+         "ticks": "outside", "tickcolor": "#9aa3ab", "automargin": True}
+TEMPLATE = go.layout.Template(layout={
+    "font": {"family": "system-ui, -apple-system, Segoe UI, Roboto, DejaVu Sans, sans-serif", "size": 12,
+             "color": "#1d2329"},
+    "paper_bgcolor": "white", "plot_bgcolor": "white", "colorway": list(COLORS),
+    "xaxis": _axis, "yaxis": _axis, "hoverlabel": {"namelength": -1},
+    "legend": {"orientation": "h", "yanchor": "bottom", "y": 1.0, "x": 0.0, "xanchor": "left"},
+    "margin": {"l": 70, "r": 20, "t": 56, "b": 48},
+})
+
+
+def color(i: int) -> str:
+    return COLORS[i % len(COLORS)]
+
+
+def metric_label(column: str, plant_kind: str | None = None) -> str:
+    """A result-set column with the unit of its signal: ``"x.rms_steady (m)"``, ``"tau_r.rms (N m)"``."""
+    base = column.split(".", 1)[0]
+    unit = "m" if base == "position" else signal_unit(base, plant_kind)
+    return f"{column} ({unit})" if unit else column
+
+
+def thin(x: np.ndarray, y: np.ndarray, max_points: int = MAX_POINTS) -> tuple[np.ndarray, np.ndarray]:
+    """(x, y) with at most about ``max_points`` points: each bucket's first, minimum and maximum kept."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    n = len(x)
+    if n <= max_points:
+        return x.astype(np.float32), y.astype(np.float32)
+    buckets = max(1, max_points // 3)
+    edges = np.linspace(0, n, buckets + 1).astype(int)
+    keep = [np.array([0, n - 1])]
+    for a, b in zip(edges[:-1], edges[1:], strict=True):
+        seg = y[a:b]
+        if len(seg):
+            finite = np.where(np.isfinite(seg), seg, 0.0)
+            keep.append(np.array([a, a + int(np.argmin(finite)), a + int(np.argmax(finite))]))
+    idx = np.unique(np.concatenate(keep))
+    return x[idx].astype(np.float32), y[idx].astype(np.float32)
+
+
+def stacked(rows: int, ytitles: list[str], xtitle: str, title: str, shared_x: bool = True) -> go.Figure:
+    """``rows`` axes one above the other (sharing the x axis: zoom one, zoom all)."""
+    fig = make_subplots(rows=rows, cols=1, shared_xaxes=shared_x, vertical_spacing=min(0.06, 0.3 / max(rows, 1)))
+    for i, yt in enumerate(ytitles, start=1):
+        fig.update_yaxes(title_text=yt, row=i, col=1)
+    fig.update_xaxes(title_text=xtitle, row=rows, col=1)
+    fig.update_layout(template=TEMPLATE, title={"text": title, "x": 0.0, "xanchor": "left", "y": 0.995,
+                                                "yanchor": "top", "font": {"size": 14}},
+                      height=ROW_PX * rows + 110, hovermode="x unified")
+    return fig
+
+
+def line(x: np.ndarray, y: np.ndarray, name: str, color: str, group: str | None = None, legend: bool = True,
+         dash: str = "solid", width: float = 1.5) -> go.Scatter:
+    """A thinned line trace; traces of one ``group`` toggle together from the legend."""
+    tx, ty = thin(x, y)
+    return go.Scatter(x=tx, y=ty, mode="lines", name=name, legendgroup=group or name, showlegend=legend,
+                      line={"color": color, "dash": dash, "width": width}, hovertemplate="%{y:.4g}")
+
+
+def to_div(fig: go.Figure, div_id: str) -> str:
+    """The figure as a ``<div>`` and the script that draws it (plotly.js itself is in the page's head)."""
+    body = pio.to_html(fig, include_plotlyjs=False, full_html=False, div_id=div_id, config=CONFIG,
+                       default_width="100%", default_height=f"{int(fig.layout.height or 420)}px", validate=False)
+    return f'<div class="plot">{body}</div>'

@@ -1,0 +1,198 @@
+"""Interactive figures of one run or of several overlaid (a comparison's variants), each trace in its run's colour.
+
+A run's traces share a legend group named by its label, so one click on the legend hides or shows that run
+on every axis of a figure. Units come from ``neurotrack.plotting.signal_unit``; the actuator limits from the
+plant's own ``saturate`` (``neurotrack.plotting.input_limits``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import plotly.graph_objects as go
+
+from neurotrack.plotting import axis_label, input_limits, plant_from_toml, weight_norms
+from neurotrack.workflows.animate.source import RunOnDisk
+from neurotrack.workflows.report.plots import LIMIT, REFERENCE, TEMPLATE, color, line, stacked
+
+Figure = tuple[str, str, go.Figure]   # (id, heading, figure)
+
+
+def tracked(run: RunOnDisk) -> list[str]:
+    """The tracked signals (``e_NAME`` recorded), in the plant's order."""
+    names = list(run.metrics.get("tracking", {})) or [k[2:] for k in run.signals if k.startswith("e_")]
+    return [n for n in names if f"e_{n}" in run.signals]
+
+
+def inputs(run: RunOnDisk) -> list[str]:
+    return [n for n in run.metrics.get("effort", {}) if n in run.signals]
+
+
+def _name(runs: Sequence[RunOnDisk], i: int, what: str) -> str:
+    return what if len(runs) == 1 else runs[i].label
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    return a.shape == b.shape and np.allclose(a, b, rtol=1e-9, atol=1e-12, equal_nan=True)
+
+
+def _steady(fig: go.Figure, run: RunOnDisk, rows: int) -> None:
+    w = run.metrics.get("steady_window")
+    if not w:
+        return
+    for r in range(1, rows + 1):
+        fig.add_vrect(x0=w[0], x1=w[1], fillcolor="#8fa3b5", opacity=0.10, line_width=0, row=r, col=1)
+    fig.add_annotation(x=w[0], y=1.0, xref="x", yref="y domain", text="steady window", showarrow=False,
+                       xanchor="left", yanchor="top", font={"size": 10, "color": "#5b6670"}, row=1, col=1)
+
+
+def path_figure(runs: Sequence[RunOnDisk]) -> Figure | None:
+    """The x–y path of every run over the reference, one metre as long on both axes."""
+    first = runs[0]
+    if not {"x", "y"} <= first.signals.keys():
+        return None
+    fig = go.Figure()
+    ref = {"x_r", "y_r"} <= first.signals.keys()
+    if ref:
+        fig.add_trace(line(first.signals["x_r"], first.signals["y_r"], "reference", REFERENCE, width=1.3))
+    for i, r in enumerate(runs):
+        s = r.signals
+        fig.add_trace(line(s["x"], s["y"], _name(runs, i, "robot"), color(i), group=r.label, dash="dash"))
+        fig.add_trace(go.Scatter(x=s["x"][:1], y=s["y"][:1], mode="markers", name=f"{r.label}: start",
+                                 legendgroup=r.label, showlegend=False, marker={"color": color(i), "size": 8},
+                                 hovertemplate="start<br>x = %{x:.3f} m<br>y = %{y:.3f} m<extra></extra>"))
+    fig.update_layout(template=TEMPLATE, height=560, hovermode="closest",
+                      title={"text": "Path" + (": robot against the reference" if ref else "") + " (● start)",
+                             "x": 0.0, "font": {"size": 14}},
+                      xaxis_title=axis_label("x"), yaxis_title=axis_label("y"))
+    fig.update_yaxes(scaleanchor="x", scaleratio=1.0)
+    return "path", "Path", fig
+
+
+def _stack(runs: Sequence[RunOnDisk], names: list[str], title: str, what: str) -> go.Figure:
+    kind = runs[0].plant_kind
+    fig = stacked(len(names), [axis_label(n, kind) for n in names], axis_label("t"), title)
+    for row, n in enumerate(names, start=1):
+        for i, r in enumerate(runs):
+            if n in r.signals:
+                fig.add_trace(line(r.t, r.signals[n], _name(runs, i, what if what else n), color(i), group=r.label,
+                                   legend=row == 1 and len(runs) > 1), row=row, col=1)
+    return fig
+
+
+def errors_figure(runs: Sequence[RunOnDisk]) -> Figure | None:
+    names = [f"e_{n}" for n in tracked(runs[0])]
+    if not names:
+        return None
+    fig = _stack(runs, names, "Tracking errors, reference − actual (shaded: the steady window the metrics use)",
+                 "error")
+    _steady(fig, runs[0], len(names))
+    return "errors", "Tracking errors", fig
+
+
+def references_figure(runs: Sequence[RunOnDisk]) -> Figure | None:
+    """Each tracked signal with a recorded reference (``NAME_r``), against it."""
+    first = runs[0]
+    names = [n for n in tracked(first) if n in first.signals and f"{n}_r" in first.signals]
+    if not names:
+        return None
+    kind = first.plant_kind
+    fig = stacked(len(names), [axis_label(n, kind) for n in names], axis_label("t"),
+                  "Tracked signals against their references")
+    for row, n in enumerate(names, start=1):
+        refs = [r for r in runs if f"{n}_r" in r.signals]
+        shared = all(_same(r.signals[f"{n}_r"], first.signals[f"{n}_r"]) for r in refs)
+        if shared:
+            fig.add_trace(line(first.t, first.signals[f"{n}_r"], "reference", REFERENCE, legend=row == 1,
+                               width=1.2), row=row, col=1)
+        for i, r in enumerate(runs):
+            if not shared and f"{n}_r" in r.signals:
+                fig.add_trace(line(r.t, r.signals[f"{n}_r"], f"{r.label} (reference)", color(i), group=r.label,
+                                   legend=False, dash="dot", width=1.1), row=row, col=1)
+            fig.add_trace(line(r.t, r.signals[n], _name(runs, i, "actual"), color(i), group=r.label,
+                               legend=row == 1, dash="dash"), row=row, col=1)
+    return "references", "Signals and references", fig
+
+
+def inputs_figure(runs: Sequence[RunOnDisk]) -> Figure | None:
+    """Every input, with the actuator's limits where the plant has them (``plant.saturate``)."""
+    names = inputs(runs[0])
+    if not names:
+        return None
+    plant = plant_from_toml(runs[0].scenario_toml)
+    limits = input_limits(plant) if plant is not None else {}
+    fig = _stack(runs, names, "Control inputs" + (" and the actuator limits (dashed)" if limits else
+                                                   " (the plant limits none of them)"), "")
+    t = runs[0].t
+    shown = False
+    for row, n in enumerate(names, start=1):
+        for bound in limits.get(n, ()):
+            fig.add_trace(go.Scatter(x=[t[0], t[-1]], y=[bound, bound], mode="lines", name="actuator limit",
+                                     legendgroup="limit", showlegend=not shown, hovertemplate="limit %{y:.4g}",
+                                     line={"color": LIMIT, "dash": "dash", "width": 1.2}), row=row, col=1)
+            shown = True
+    return "inputs", "Inputs", fig
+
+
+def weights_figure(runs: Sequence[RunOnDisk]) -> Figure | None:
+    names = weight_norms(runs[0].signals)
+    if not names:
+        return None
+    fig = stacked(len(names), [f"‖{n[5:]}‖" for n in names], axis_label("t"),
+                  "Norms of the adaptive weights and estimates (Frobenius)")
+    for row, n in enumerate(names, start=1):
+        for i, r in enumerate(runs):
+            if n in r.signals:
+                fig.add_trace(line(r.t, r.signals[n], _name(runs, i, n), color(i), group=r.label,
+                                   legend=row == 1 and len(runs) > 1), row=row, col=1)
+    return "weights", "Weight norms", fig
+
+
+def lyapunov_rate(run: RunOnDisk) -> tuple[np.ndarray, bool]:
+    """V̇ along the run: recorded (``sim.lyapunov_rate``: exact, by jvp), else the slope of the recorded V."""
+    if "lyapunov_dot" in run.signals:
+        return run.signals["lyapunov_dot"], True
+    if len(run.t) < 2:  # a run that diverged at once: one instant, no slope
+        return np.full(len(run.t), np.nan), False
+    return np.gradient(run.signals["lyapunov"], run.t), False
+
+
+def log_ticks(lo: float, hi: float) -> list[float]:
+    """1-2-5 ticks covering [lo, hi] (a log axis's own labels are hard to read over less than a decade)."""
+    out = []
+    steps = (1, 2, 5) if hi / lo < 1e4 else (1,)
+    for k in range(int(np.floor(np.log10(lo))), int(np.ceil(np.log10(hi))) + 1):
+        out += [m * 10.0**k for m in steps if lo / 1.2 <= m * 10.0**k <= hi * 1.2]
+    return out or [lo, hi]
+
+
+def lyapunov_figure(runs: Sequence[RunOnDisk]) -> Figure | None:
+    """The controller's Lyapunov candidate V and its rate V̇ (which the theory says is ≤ 0 outside a bound)."""
+    with_v = [r for r in runs if "lyapunov" in r.signals and np.nanmax(np.abs(r.signals["lyapunov"])) > 0]
+    if not with_v:
+        return None
+    exact = all("lyapunov_dot" in r.signals for r in with_v)
+    fig = stacked(2, ["V", "dV/dt"], axis_label("t"), "Lyapunov candidate V and its rate" + (
+        " (recorded exactly, by jvp)" if exact else
+        " (dV/dt: the slope of the recorded V; sim.lyapunov_rate = true records it exactly)"))
+    many = len(runs) > 1
+    for i, r in enumerate(runs):
+        if r not in with_v:
+            continue
+        fig.add_trace(line(r.t, r.signals["lyapunov"], _name(runs, i, "V"), color(i), group=r.label, legend=many),
+                      row=1, col=1)
+        vdot, _ = lyapunov_rate(r)
+        fig.add_trace(line(r.t, vdot, _name(runs, i, "dV/dt"), color(i), group=r.label, legend=False), row=2, col=1)
+    values = np.concatenate([r.signals["lyapunov"] for r in with_v])
+    if np.all(values > 0):
+        ticks = log_ticks(float(values.min()), float(values.max()))
+        fig.update_yaxes(type="log", tickvals=ticks, ticktext=[f"{v:.3g}" for v in ticks], row=1, col=1)
+    fig.add_hline(y=0.0, line={"color": "#9aa3ab", "width": 1}, row=2, col=1)
+    return "lyapunov", "Lyapunov candidate", fig
+
+
+def run_figures(runs: Sequence[RunOnDisk]) -> list[Figure]:
+    """Every figure the runs' signals allow, in reading order."""
+    makers = (path_figure, errors_figure, references_figure, inputs_figure, weights_figure, lyapunov_figure)
+    return [f for f in (m(runs) for m in makers) if f is not None]
