@@ -5,7 +5,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from neurotrack.metrics import TRACKING_KEYS, effort_metrics, position_rms_steady, tracking_metrics
+from neurotrack.metrics import (
+    LYAPUNOV_KEYS,
+    TRACKING_KEYS,
+    effort_metrics,
+    lyapunov_metrics,
+    position_rms_steady,
+    tracking_metrics,
+)
 
 
 def test_a_constant_error():
@@ -92,3 +99,24 @@ def test_position_rms_steady_combines_x_and_y_steady_rms():
     assert position_rms_steady(metrics) == pytest.approx(5.0, rel=1e-15)
     with pytest.raises(KeyError):
         position_rms_steady({"tracking": {"x": {"rms_steady": 1.0}}})
+
+
+def test_a_non_increasing_lyapunov_candidate_never_rises():
+    m = lyapunov_metrics(np.array([3.0, 2.0, 2.0, 0.5, 0.0]))
+    assert tuple(m) == LYAPUNOV_KEYS
+    assert m == {"initial": 3.0, "final": 0.0, "max": 3.0, "rise": 0.0, "max_rise": 0.0, "rise_fraction": 0.0}
+
+
+def test_every_rise_is_summed_and_the_largest_climb_is_above_the_lowest_value_before_it():
+    m = lyapunov_metrics(np.array([1.0, 0.5, 0.8, 0.2, 0.6, 0.4]))
+    assert m["rise"] == pytest.approx(0.3 + 0.4, rel=1e-12)
+    assert m["max_rise"] == pytest.approx(0.4, rel=1e-12)          # 0.2 -> 0.6, not 0.5 -> 0.8
+    assert m["rise_fraction"] == pytest.approx(0.4, rel=1e-12)     # of max V = 1
+    growing = lyapunov_metrics(np.array([0.0, 1.0, 4.0]))
+    assert growing["max_rise"] == 4.0 and growing["rise_fraction"] == 1.0
+
+
+def test_lyapunov_edge_cases():
+    assert lyapunov_metrics(np.zeros(4))["rise_fraction"] == 0.0
+    assert all(np.isnan(v) for v in lyapunov_metrics(np.array([])).values())
+    assert np.isnan(lyapunov_metrics(np.array([1.0, np.nan, 0.5]))["max"])   # a NaN is not hidden

@@ -5,9 +5,22 @@
     {"scenario": str, "t_final": float, "dt": float, "mode": str, "diverged": bool,
      "t_diverged": float | null, "steady_window": [t0, t1],
      "tracking": {SIGNAL: {"rms", "max_abs", "iae", "final_abs", "rms_steady", "max_abs_steady"}},
-     "effort": {INPUT: {"rms", "max_abs"}}, "wall_time_s": float, "compile_time_s": float}
+     "effort": {INPUT: {"rms", "max_abs"}},
+     "lyapunov": {"initial", "final", "max", "rise", "max_rise", "rise_fraction"},   (lyapunov_metrics below)
+     "wall_time_s": float, "compile_time_s": float}
 
 SIGNAL is a tracked error (reference − actual) named by the plant; INPUT a plant input.
+
+``lyapunov_metrics(V)`` judges a recorded Lyapunov candidate: where the theory says V never increases, any
+rise is a wrong sign, a missing term or an integration artefact (the exact sign law of 001 chattering in RK4
+at dt = 1 ms). In sampled mode the increments between records one period apart are V's discrete change per
+period ΔV_k, the quantity a sampled-data argument bounds::
+
+    {"initial", "final", "max": float,            V(0), V(T), max V
+     "rise": float,                               Σ_k max(V_k+1 − V_k, 0): every increase, summed
+     "max_rise": float,                           max_k (V_k − min_{j≤k} V_j): the largest climb above the
+                                                  lowest value before it (0 for a non-increasing V)
+     "rise_fraction": float}                      max_rise / max V (0 when V is 0 throughout)
 """
 
 from __future__ import annotations
@@ -15,6 +28,7 @@ from __future__ import annotations
 import numpy as np
 
 TRACKING_KEYS = ("rms", "max_abs", "iae", "final_abs", "rms_steady", "max_abs_steady")
+LYAPUNOV_KEYS = ("initial", "final", "max", "rise", "max_rise", "rise_fraction")
 
 
 def _rms(t: np.ndarray, e: np.ndarray) -> float:
@@ -46,3 +60,17 @@ def position_rms_steady(metrics: dict) -> float:
     """sqrt(rms_x² + rms_y²) over the steady window: the planar position error of a run."""
     tr = metrics["tracking"]
     return float(np.hypot(tr["x"]["rms_steady"], tr["y"]["rms_steady"]))
+
+
+def lyapunov_metrics(V: np.ndarray) -> dict[str, float]:
+    """How much a recorded Lyapunov candidate V (in time order) ever rose: see the module docstring."""
+    V = np.asarray(V, float)
+    if not len(V):
+        return dict.fromkeys(LYAPUNOV_KEYS, float("nan"))
+    steps = np.diff(V)
+    climb = V - np.minimum.accumulate(V)
+    top = float(np.max(V))
+    max_rise = float(np.max(climb))
+    return {"initial": float(V[0]), "final": float(V[-1]), "max": top,
+            "rise": float(np.sum(np.maximum(steps, 0.0))), "max_rise": max_rise,
+            "rise_fraction": max_rise / top if top > 0 else (0.0 if max_rise == 0 else float("inf"))}

@@ -10,7 +10,7 @@ from typing import Any
 import jax
 import numpy as np
 
-from neurotrack.metrics import effort_metrics, tracking_metrics
+from neurotrack.metrics import effort_metrics, lyapunov_metrics, tracking_metrics
 from neurotrack.sim.simulate import RawRun
 
 
@@ -79,6 +79,7 @@ class Result:
             "steady_window": list(self.steady_window),
             "tracking": {n: tracking_metrics(t, self.signals[f"e_{n}"], t0) for n in self.tracked},
             "effort": {n: effort_metrics(t, self.signals[n]) for n in self.inputs},
+            **({"lyapunov": lyapunov_metrics(self.signals["lyapunov"])} if "lyapunov" in self.signals else {}),
             "wall_time_s": self.wall_time_s, "compile_time_s": self.compile_time_s,
         }
 

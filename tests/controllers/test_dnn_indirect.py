@@ -2,13 +2,22 @@
 
 from __future__ import annotations
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
+from mutation import CORRECT, MUTANTS, factors, lyapunov_holds
 
+from neurotrack.controllers.base import with_law_factors
+from neurotrack.description import param, system
 from neurotrack.errors import ConfigError
+from neurotrack.kinematic.unicycle import pose_rate
 from neurotrack.metrics import position_rms_steady
+from neurotrack.networks.dynamic import features, sigmoid_biased
+from neurotrack.plants.diffdrive import DiffDrive, generalized_force
 from neurotrack.runner import run_scenario
 from neurotrack.scenarios.loader import load_scenario
+from neurotrack.sim import ClosedLoop, simulate
 
 
 @pytest.fixture(scope="module")
@@ -54,3 +63,60 @@ def test_wg_never_reaches_zero_and_weights_stay_bounded(run) -> None:
 def test_wg0_below_w_min_is_refused() -> None:
     with pytest.raises(ConfigError, match="wg0"):
         load_scenario("wmr-dnn-indirect", ["controller.network.wg0=0.001"])
+
+
+# ----------------------------------------------------- Theorem 2: each law, and its mutants, on an exact DNN
+LAW_MUTATIONS = (("dnn-indirect", "Wf"), ("dnn-indirect", "wg"))
+LAM = np.array([3.0, 6.0])
+
+
+@system
+class NetworkVelocityRobot(DiffDrive):
+    """A robot whose velocity subsystem *is* the dynamic network of eq. (7): ν̇ = Aν + W_f* S(ν) + W_g* S'(ν) τ̄."""
+
+    Wf_star: jax.Array = param(((1.0, -0.5), (0.3, 2.0)))
+    wg_star: jax.Array = param((0.8, 1.5))
+
+    def dynamics(self, x, u, t):
+        nu = x[3:5]
+        tau_bar = generalized_force(u, self.wheel_radius, self.half_axle)
+        nudot = (-jnp.asarray(LAM) * nu + jnp.asarray(self.Wf_star) @ features(nu)
+                 + jnp.asarray(self.wg_star) * sigmoid_biased(nu, 1.0, 0.1) * tau_bar)
+        return jnp.concatenate([pose_rate(x[2], nu), nudot])
+
+
+@pytest.fixture(scope="module")
+def mutation_runs():
+    """The scenario's law (projection on, far from its faces) on the exact-network robot, started on the circle
+    with its reference velocity (e_t(0) = e_id(0) = 0) and the network wrong (W_f(0) = 0.01, w_g(0) = 0.3):
+    Theorem 2's V = ½‖e_t‖² + ½‖e_id‖² + ‖W̃_f‖²/2α1 + ‖W̃_g‖²/2α2 has V̇ = −Σλ(e_t² + e_id²) for the correct laws."""
+    sc = load_scenario("wmr-dnn-indirect", ["sim.t_final=2.0", "sim.lyapunov_rate=true", "controller.network.wg0=0.3",
+                                            "controller.lyapunov.ideal_Wf=[[1.0, -0.5], [0.3, 2.0]]",
+                                            "controller.lyapunov.ideal_wg=[0.8, 1.5]"])
+    loop = sc.loop
+    start = loop.reference.sample(loop.reference.initial_state(), jnp.zeros(()))
+    plant = NetworkVelocityRobot(pose0=np.asarray(start["pose"]), nu0=np.asarray(start["vel"]),
+                                 disturbance_amp=np.zeros(2), **{k: getattr(loop.plant, k) for k in
+                                                                 ("mass", "inertia", "half_axle", "wheel_radius")})
+    runs = {}
+    for quantity in ("Wf", "wg"):
+        for mutant in (CORRECT, *MUTANTS):
+            ctrl = with_law_factors(loop.controller, factors(quantity, mutant))
+            runs[quantity, mutant] = simulate(ClosedLoop(plant=plant, controller=ctrl, reference=loop.reference,
+                                                         sim=loop.sim)).records
+    return runs
+
+
+@pytest.mark.parametrize("quantity", ["Wf", "wg"])
+def test_each_law_keeps_v_non_increasing(mutation_runs, quantity):
+    rec = mutation_runs[quantity, CORRECT]
+    assert lyapunov_holds(rec)
+    theory = -(LAM[0] * (rec["et_v"] ** 2 + rec["eid_v"] ** 2)
+               + LAM[1] * (rec["et_omega"] ** 2 + rec["eid_omega"] ** 2))
+    assert np.all(rec["lyapunov_dot"] <= theory + 1e-9 * np.max(np.abs(rec["lyapunov_dot"])))
+
+
+@pytest.mark.parametrize("mutant", sorted(MUTANTS))
+@pytest.mark.parametrize("quantity", ["Wf", "wg"])
+def test_a_flipped_or_frozen_law_fails_the_lyapunov_test(mutation_runs, quantity, mutant):
+    assert not lyapunov_holds(mutation_runs[quantity, mutant])

@@ -2,10 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
+
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from mutation import CORRECT, MUTANTS, factors
 
+from neurotrack.controllers.base import with_law_factors
 from neurotrack.controllers.rnn_pi import pd_gains
 from neurotrack.errors import ConfigError
 from neurotrack.runner import run_scenario
@@ -55,3 +60,59 @@ def test_pd_gains_act_on_positions_in_the_actuated_rows() -> None:
 def test_matrix_form_needs_matrices() -> None:
     with pytest.raises(ConfigError, match="gains.Kp"):
         load_scenario("pendulum-rnn-pi", ["controller.gains.form=matrix", "controller.gains.Kp=3.0"])
+
+
+# ------------------------------------------------------------------ eq. (24) against its mutants
+LAW_MUTATIONS = (("rnn-pi", "W"),)
+
+
+@jax.jit
+def _learning_effect(loop, s, t):
+    """d/dt of V̇ through Ŵ alone: ⟨∂V̇/∂Ŵ, Ŵ'⟩ at state s, V̇ the candidate's exact rate along the loop."""
+    def vdot(W):
+        s_w = {**s, "ctrl": {**s["ctrl"], "W": W}}
+        return jax.jvp(loop.lyapunov, (s_w, t), (loop.derivative(s_w, t)[0], jnp.ones_like(t)))[1]
+
+    W_rate = loop.derivative(s, t)[0]["ctrl"]["W"]
+    return jax.jvp(vdot, (s["ctrl"]["W"],), (W_rate,))[1]
+
+
+@pytest.fixture(scope="module")
+def learning_effects():
+    """At 64 states of the real pendulum near its reference, as learning starts (the model on the plant, Ŵ = 0,
+    ∫e = 0): eq. (24) enters u only through −Ŵσ(x_r) there (Υ‖Ŵ‖² and Ŵ(σ(x) − σ(x_p)) have no first-order
+    part), so its effect on V̇ is exactly −η σ(x)ᵀσ(x_r) e_vᵀM(q)⁻¹e_v (e = x_p − x_r, e_v its rates): < 0 near
+    the reference, the law descends V̇. Flipped it climbs; frozen it does nothing."""
+    loop = load_scenario("pendulum-rnn-pi").loop
+    rng = np.random.default_rng(4)
+    cases, expected = [], []
+    for _ in range(64):
+        z = np.array([rng.uniform(-1.5, 1.5), rng.uniform(-1.0, 1.0)])
+        ref = loop.reference.sample(jnp.asarray(z), jnp.zeros(()))
+        x_r = np.concatenate([ref["q"], ref["dq"]])
+        x_p = x_r + 0.2 * rng.normal(size=4)
+        cases.append({"plant": jnp.asarray(x_p), "ref": jnp.asarray(z),
+                      "ctrl": {"x": jnp.asarray(x_p), "W": jnp.zeros((4, 4)), "ie": jnp.zeros(4)}})
+        e_v = (x_p - x_r)[2:]
+        M = np.asarray(loop.plant.mass_matrix(jnp.asarray(x_p[:2])))
+        expected.append(-float(loop.controller.eta) * np.tanh(x_p) @ np.tanh(x_r) * e_v @ np.linalg.solve(M, e_v))
+    out = {"expected": np.array(expected)}
+    for mutant in (CORRECT, *MUTANTS):
+        mutated = dataclasses.replace(loop, controller=with_law_factors(loop.controller, factors("W", mutant)))
+        out[mutant] = np.array([float(_learning_effect(mutated, s, jnp.asarray(1.0))) for s in cases])
+    return out
+
+
+def descends(effect: np.ndarray) -> bool:
+    """The convergence test of a learning law: it makes V̇ more negative at every sampled state."""
+    return bool(np.all(effect < 0.0))
+
+
+def test_the_learning_law_descends(learning_effects):
+    assert descends(learning_effects[CORRECT])
+    np.testing.assert_allclose(learning_effects[CORRECT], learning_effects["expected"], rtol=1e-9, atol=1e-12)
+
+
+@pytest.mark.parametrize("mutant", sorted(MUTANTS))
+def test_a_flipped_or_frozen_law_fails_the_descent_test(learning_effects, mutant):
+    assert not descends(learning_effects[mutant])

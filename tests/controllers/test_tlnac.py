@@ -4,7 +4,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from mutation import CORRECT, MUTANTS, factors, lyapunov_holds
 
+from neurotrack.controllers.base import with_law_factors
 from neurotrack.controllers.tlnac import TLNAC, alpha, desired_pose, nn_input, tanh_forward
 from neurotrack.description import build, param, system
 from neurotrack.plants.mecanum import Mecanum
@@ -100,6 +102,56 @@ def test_flipped_weight_law_breaks_lyapunov(exact_setup):
     rec = _run(FlippedTLNAC, exact_setup)
     Vdot = rec["lyapunov_dot"]
     assert Vdot.max() > 1e-3 * abs(Vdot).max() and np.mean(Vdot > 0) > 0.1
+
+
+# ------------------------------------------------- each law, and its mutants, from on the reference
+LAW_MUTATIONS = (("tlnac", "W"), ("tlnac", "V"))
+W_RATE = 2 * np.pi / 15
+
+
+@pytest.fixture(scope="module")
+def mutation_runs():
+    """Started on the reference (r(0) = 0) with the network wrong and no robust term, one program for all:
+
+    W: V̂ = V_W fixed (Γ_V = 0) with a large bias row, so tanh saturates and Φ̂'V̂ᵀx ≈ 0 (the augmented law's
+    remainder vanishes), Ŵ(0) = 0 learns W*;  V: Ŵ = W* fixed (Γ_W = 0), V̂(0) = V* + ΔV learns (Γ_V = 100).
+    The correct law keeps U non-increasing up to the Taylor remainder; a flipped or frozen one lets it rise."""
+    rng = np.random.default_rng(3)
+    W_star = 2.0 * rng.normal(size=(L_HIDDEN, 3))
+    V_star = 0.5 * rng.normal(size=(10, L_HIDDEN))
+    V_W = 0.1 * V_star
+    V_W[9] = 4.0 * np.sign(V_star[9])
+    dV = 0.3 * rng.normal(size=(10, L_HIDDEN))
+    ref = build(Circle, {"phase0": np.pi / 2, "direction": -1.0, "heading": "spin", "heading_rate": -W_RATE},
+                "reference")
+    sim = SimSettings(t_final=2.0, dt=1e-3, record_dt=1e-2, lyapunov_rate=True)
+    setups = {"W": (V_W, {"Gamma_W": 1500.0, "Gamma_V": 0.0}, V_W, np.zeros((L_HIDDEN, 3))),
+              "V": (V_star, {"Gamma_W": 0.0, "Gamma_V": 100.0}, V_star + dV, W_star)}
+    runs = {}
+    for quantity, (V_plant, rates, V0, W0) in setups.items():
+        plant = ExactNetworkPlant(W_star=jnp.asarray(W_star), V_star=jnp.asarray(V_plant), reference=ref,
+                                  pose0=jnp.array([0.0, 1.0, 0.0]), rate0=jnp.array([W_RATE, 0.0, -W_RATE]),
+                                  supply=1e6, wheel_errors=False)
+        ctrl = build(TLNAC, {"gains": {"Kv": 25.0, "Kp": 150.0, **rates},
+                             "robust": {"Kx": 0.0, "Ky": 0.0, "Kz": 0.0, "ZB": 0.0},
+                             "network": {"n_hidden": L_HIDDEN, "learn_V": True, "V0": V0.tolist(), "W0": W0.tolist()},
+                             "lyapunov": {"ideal_W": W_star.tolist(), "ideal_V": V_plant.tolist()}}, "controller")
+        for mutant in (CORRECT, *MUTANTS):
+            loop = ClosedLoop(plant=plant, controller=with_law_factors(ctrl, factors(quantity, mutant)),
+                              reference=ref, sim=sim)
+            runs[quantity, mutant] = simulate(loop).records
+    return runs
+
+
+@pytest.mark.parametrize("quantity", ["W", "V"])
+def test_each_law_keeps_u_non_increasing(mutation_runs, quantity):
+    assert lyapunov_holds(mutation_runs[quantity, CORRECT])
+
+
+@pytest.mark.parametrize("mutant", sorted(MUTANTS))
+@pytest.mark.parametrize("quantity", ["W", "V"])
+def test_a_flipped_or_frozen_law_fails_the_lyapunov_test(mutation_runs, quantity, mutant):
+    assert not lyapunov_holds(mutation_runs[quantity, mutant])
 
 
 # ---------------------------------------------------------------- the paper's experiment, simulated

@@ -1,11 +1,25 @@
 """Per-wheel TLNAC as on the robot (002 sec. IV, firmware): against the firmware's logged output, and
 the sampled simulation of the 40 s experiment."""
 
+import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
+from mutation import CORRECT, MUTANTS, factors, lyapunov_holds
 
+from neurotrack.controllers.base import with_law_factors
+from neurotrack.controllers.tlnac import tanh_forward
+from neurotrack.controllers.tlnac_wheels import TLNACWheels, desired_wheel_rates
+from neurotrack.description import build, param, system
+from neurotrack.errors import ConfigError
+from neurotrack.metrics import lyapunov_metrics
+from neurotrack.plants.base import Plant
+from neurotrack.plants.mecanum import Mecanum
+from neurotrack.references.base import RefView
+from neurotrack.references.paths import Circle
 from neurotrack.runner import run_scenario
 from neurotrack.scenarios import load_scenario
+from neurotrack.sim import ClosedLoop, SimSettings, simulate
 from neurotrack.workflows.explog import load_log, replay_controller
 
 DESIRED = np.array([5.840, 10.915, 10.915, 5.840])
@@ -77,3 +91,108 @@ def test_firmware_gain_limit_cycles_on_the_nominal_motor(runs):
     st = off.t >= 10.0
     assert np.all(_speeds(off)[st][:, [0, 3]].std(axis=0) > 2.0)
     assert np.all(_speeds(low)[st].std(axis=0) < 0.05)
+
+
+# ------------------------------------------------------------- each law, and its mutants, on exact wheels
+LAW_MUTATIONS = (("tlnac-wheels", "W"), ("tlnac-wheels", "V"))
+LAM = 6.0
+N_HIDDEN = 2
+
+
+@system
+class NetworkWheels(Plant):
+    """Four decoupled wheels whose unknown input is exactly the per-wheel network: with r_i = e_i + Λφ̃_i,
+    J φ̈_i = k (u_i − h_i) + J Λ e_i, h_i = W*_iᵀ tanh(V*ᵀ x_i), x_i = [φ̃_i, e_i, 1] (J = k = 1, u in counts),
+    so that ṙ_i = −(u_i − h_i): the loop of TLNACWheels' candidate ½ Σ r_i² + ½‖W̃‖²/Γ_W (+ ½‖Ṽ‖²/Γ_V)."""
+
+    W_star: jax.Array = param(())           # 4 × hidden
+    V_star: jax.Array = param(())           # 3 × hidden, every wheel
+    model: Mecanum = None                   # the geometry of the desired wheel rates
+    path: Circle = None
+    rate0: jax.Array = param((0.0, 0.0, 0.0, 0.0))
+
+    state_names = ("w1", "w2", "w3", "w4", "p1", "p2", "p3", "p4")
+    input_names = ("u1", "u2", "u3", "u4")
+    tracked_names = ("w1", "w2", "w3", "w4")
+
+    def initial_state(self):
+        return jnp.concatenate([jnp.asarray(self.rate0, float), jnp.zeros(4)])
+
+    def desired(self, t):
+        return desired_wheel_rates(RefView(self.path, jnp.zeros(0), t), self.model)
+
+    def dynamics(self, x, u, t):
+        e = self.desired(t) - x[:4]
+        X = jnp.stack([x[4:], e, jnp.ones(4)], axis=1)
+        h = jax.vmap(lambda w, xi: tanh_forward(w[:, None], jnp.asarray(self.V_star), xi)[0][0])(
+            jnp.asarray(self.W_star), X)
+        return jnp.concatenate([u - h + LAM * e, e])
+
+    def measure(self, x):
+        return {"wheel_rates": x[:4]}
+
+    def tracking_errors(self, x, ref):
+        return dict(zip(self.tracked_names, self.desired(jnp.zeros(())) - x[:4], strict=True))
+
+
+@pytest.fixture(scope="module")
+def mutation_runs():
+    """Continuous, output-first (the law read in continuous time), no clipping, quantization or E·sign term;
+    the wheels start at their desired speeds (r(0) = 0) with the network wrong. W: V̂ = V_W fixed (Γ_V = 0,
+    a large bias row: tanh saturates, the augmented law's remainder vanishes), Ŵ(0) = 0 learns; V: Ŵ = W*
+    fixed (Γ_W = 0), V̂(0) = V* + ΔV learns."""
+    rng = np.random.default_rng(5)
+    W_star = 3.0 * rng.normal(size=(4, N_HIDDEN))
+    V_star = 0.5 * rng.normal(size=(3, N_HIDDEN))
+    V_W = 0.1 * V_star
+    V_W[2] = 4.0 * np.sign(V_star[2])
+    dV = 0.3 * rng.normal(size=(3, N_HIDDEN))
+    path = Circle(phase0=np.pi / 2, direction=-1.0, heading="spin", heading_rate=-2 * np.pi / 15)
+    model = Mecanum()
+    wd = np.asarray(desired_wheel_rates(RefView(path, jnp.zeros(0), jnp.zeros(())), model))
+    sim = SimSettings(t_final=2.0, dt=1e-3, record_dt=1e-2, lyapunov_rate=True)
+    setups = {"W": (V_W, {"Gamma_W": 50.0, "Gamma_V": 0.0}, V_W, np.zeros((4, N_HIDDEN))),
+              "V": (V_star, {"Gamma_W": 0.0, "Gamma_V": 20.0}, V_star + dV, W_star)}
+    runs = {}
+    for quantity, (V_plant, rates, V0, W0) in setups.items():
+        plant = NetworkWheels(W_star=W_star, V_star=V_plant, model=model, path=path, rate0=wd)
+        ctrl = build(TLNACWheels, {
+            "gains": {"Kv": 25.0, "Kp": 25.0 * LAM, "E": 0.0, **rates},
+            "network": {"n_hidden": N_HIDDEN, "learn_V": True, "V0": V0.tolist(), "W0": W0.tolist()},
+            "firmware": {"pwm_min": -1e9, "pwm_max": 1e9, "volts_at_max": 1e9, "quantize": False,
+                         "order": "output-first"},
+            "lyapunov": {"mass": 1.0, "ideal_W": W_star.tolist(), "ideal_V": V_plant.tolist()}},
+            "controller").with_model(model)
+        for mutant in (CORRECT, *MUTANTS):
+            loop = ClosedLoop(plant=plant, controller=with_law_factors(ctrl, factors(quantity, mutant)),
+                              reference=path, sim=sim)
+            runs[quantity, mutant] = simulate(loop).records
+    return runs
+
+
+@pytest.mark.parametrize("quantity", ["W", "V"])
+def test_each_law_keeps_v_non_increasing(mutation_runs, quantity):
+    assert lyapunov_holds(mutation_runs[quantity, CORRECT])
+
+
+@pytest.mark.parametrize("mutant", sorted(MUTANTS))
+@pytest.mark.parametrize("quantity", ["W", "V"])
+def test_a_flipped_or_frozen_law_fails_the_lyapunov_test(mutation_runs, quantity, mutant):
+    assert not lyapunov_holds(mutation_runs[quantity, mutant])
+
+
+def test_sampled_mode_refuses_a_lyapunov_rate():
+    """A sampled controller's state jumps once a period: V has no rate there, only a change per period."""
+    with pytest.raises(ConfigError, match=r"sim\.lyapunov_rate"):
+        load_scenario("mecanum-tlnac-wheels", ["sim.lyapunov_rate=true"])
+
+
+def test_the_per_period_change_of_v_shows_the_limit_cycle(runs):
+    """Recorded once a period, V's increments are its discrete ΔV_k: the nominal motor's 0/254 limit cycle at
+    kp = 25 (wheels 1 and 4) keeps V rising and falling, kp = 12 settles it. (V = ½ Σ r_i² does not go to 0:
+    the PI loop holds its voltage with r_i = u_i/kp ≠ 0, so on the robot V is a record, not a guarantee.)"""
+    _, off, low = runs
+    st = off.t >= 10.0
+    cycle = lyapunov_metrics(off["lyapunov"][st])
+    settled = lyapunov_metrics(low["lyapunov"][st])
+    assert cycle["rise"] > 20 * settled["rise"] and cycle["rise_fraction"] > 0.3 > 0.02 > settled["rise_fraction"]

@@ -6,15 +6,18 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from mutation import lyapunov_holds
 
-from neurotrack.controllers.base import unit_direction
+from neurotrack.controllers.base import unit_direction, with_law_factors
 from neurotrack.controllers.torque_rbf import TorqueRBF
 from neurotrack.description import build, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.kinematic.lyapunov_sinc import wheel_speeds
+from neurotrack.metrics import lyapunov_metrics
 from neurotrack.plants.diffdrive_wheels import DiffDriveWheels
 from neurotrack.references.base import RefView
 from neurotrack.references.paths import Circle
+from neurotrack.runner import run_scenario
 from neurotrack.scenarios import load_scenario
 from neurotrack.sim import ClosedLoop, SimSettings, simulate_batch
 from neurotrack.workflows.compare import Variant, compare
@@ -29,16 +32,7 @@ W_STAR = np.array([[2.0, -1.5], [-1.0, 2.5]])   # ideal RBF weights of the repre
 SIM = SimSettings(t_final=4.0, dt=1e-3, record_dt=1e-3, lyapunov_rate=True)
 
 
-@system
-class SignedLaws(TorqueRBF):
-    """The same controller with the signs of the p̂ and Ŵ laws as (traced) test knobs: ±1."""
-
-    p_sign: float = param(1.0)
-    w_sign: float = param(1.0)
-
-    def step(self, c, y, ref):
-        u, cdot, signals = super().step(c, y, ref)
-        return u, {"p_hat": self.p_sign * cdot["p_hat"], "W": self.w_sign * cdot["W"]}, signals
+LAW_MUTATIONS = (("torque-rbf", "p_hat"), ("torque-rbf", "W"))
 
 
 @system
@@ -57,10 +51,12 @@ class RBFDisturbedWheels(DiffDriveWheels):
 
 @pytest.fixture(scope="module")
 def lyapunov_runs():
-    """Six runs in ONE vmapped program (network.enabled is a traced switch), all starting on the circle.
+    """Eight runs in ONE vmapped program (network.enabled and the laws' factors are traced), all starting on
+    the circle.
 
-    d = 0 and the RBF off (W* = 0): correct p̂ law, no adaptation (Γ = 0), flipped p̂ law.
-    d = W*ᵀφ(e_c), ideal weights in V: correct laws (δ = 0), flipped Ŵ law (δ = 0), correct with δ = 10.
+    d = 0 and the RBF off (W* = 0): correct p̂ law, no adaptation (Γ = 0), flipped and frozen p̂ law.
+    d = W*ᵀφ(e_c), ideal weights in V: correct laws (δ = 0), flipped and frozen Ŵ law (δ = 0), correct with
+    δ = 10.
     """
     path = Circle(radius=RADIUS, period=PERIOD)
 
@@ -70,19 +66,20 @@ def lyapunov_runs():
                                   path=path, W_star=W_star)
 
     zero = np.zeros((2, 2))
-    cases = {  # name: (W*, enabled, Γ, δ, p_sign, w_sign)
+    cases = {  # name: (W*, enabled, Γ, δ, p̂ law factor, Ŵ law factor)
         "adapt": (zero, False, 5.0, 0.0, 1.0, 1.0),
         "frozen": (zero, False, 0.0, 0.0, 1.0, 1.0),
         "flip_p": (zero, False, 5.0, 0.0, -1.0, 1.0),
+        "zero_p": (zero, False, 5.0, 0.0, 0.0, 1.0),
         "rbf": (W_STAR, True, 5.0, 0.0, 1.0, 1.0),
         "flip_w": (W_STAR, True, 5.0, 0.0, 1.0, -1.0),
+        "zero_w": (W_STAR, True, 5.0, 0.0, 1.0, 0.0),
         "rbf_robust": (W_STAR, True, 5.0, 10.0, 1.0, 1.0),
     }
-    loops = [ClosedLoop(plant=robot(Ws), controller=SignedLaws(enabled=on, Gamma=np.full(3, g), delta=dl,
-                                                                p_sign=ps, w_sign=ws, ideal_W=Ws,
-                                                                lyapunov_terms="velocity"),
-                        reference=path, sim=SIM)
-             for Ws, on, g, dl, ps, ws in cases.values()]
+    loops = [ClosedLoop(plant=robot(Ws), controller=with_law_factors(
+                 TorqueRBF(enabled=on, Gamma=np.full(3, g), delta=dl, ideal_W=Ws, lyapunov_terms="velocity"),
+                 {"p_hat": fp, "W": fw}), reference=path, sim=SIM)
+             for Ws, on, g, dl, fp, fw in cases.values()]
     raw = simulate_batch(loops)
     return {name: {k: v[i] for k, v in raw.records.items()} for i, name in enumerate(cases)}
 
@@ -136,6 +133,14 @@ def test_flipped_weight_law_breaks_lyapunov(lyapunov_runs):
     assert np.any(np.diff(rec["lyapunov"]) > 1e-6)
 
 
+@pytest.mark.parametrize("correct, mutants", [("adapt", ("flip_p", "zero_p")), ("rbf", ("flip_w", "zero_w"))])
+def test_a_flipped_or_frozen_law_fails_the_lyapunov_test(lyapunov_runs, correct, mutants):
+    """p̂ (the RBF off, d = 0) and Ŵ (d = W*ᵀφ): the correct law passes, its flipped and frozen mutants fail."""
+    assert lyapunov_holds(lyapunov_runs[correct])
+    for name in mutants:
+        assert not lyapunov_holds(lyapunov_runs[name]), name
+
+
 def test_full_lyapunov_adds_the_pose_term():
     plant = DiffDriveWheels()
     path = Circle(radius=RADIUS, period=PERIOD)
@@ -176,8 +181,9 @@ CASES = {
 
 @pytest.fixture(scope="module")
 def other_paths():
-    """The paper's scenario on three other references, changed only by overrides (compare, one by one)."""
-    return compare("wmr-torque-rbf", [Variant(k, tuple(v)) for k, v in CASES.items()], ["sim.t_final=10"])
+    """The paper's scenario (its δ = 10) on three other references, changed only by overrides (compare, one by
+    one)."""
+    return compare("wmr-torque-rbf-paper-gains", [Variant(k, tuple(v)) for k, v in CASES.items()], ["sim.t_final=10"])
 
 
 @pytest.mark.parametrize("kind", sorted(CASES))
@@ -227,3 +233,30 @@ def test_robust_direction_boundary_layer_and_exact_sign():
     assert not np.any(np.asarray(at0)) and np.all(np.isfinite(np.asarray(jac0)))
     np.testing.assert_allclose(jac0, np.eye(2) / 0.05, rtol=1e-14)     # slope δ/ε through 0
     assert TorqueRBF(robust_mode="sign", delta=10.0).robust(e)[0] == pytest.approx(10 * 0.6)
+
+
+@pytest.fixture(scope="module")
+def sign_and_boundary():
+    """The paper's scenario (δ = 10 > ‖d‖: V̇ ≤ 0 in theory for this candidate), its first 5 s with the velocity
+    candidate and its exact rate recorded every step: the exact sign law e_c/‖e_c‖ (robust.eps = 0: the same
+    program as the boundary layer's) and the boundary layer."""
+    base = ["controller.lyapunov.terms=velocity", "sim.t_final=5", "sim.record_dt=0.001", "sim.lyapunov_rate=true"]
+    runs = [run_scenario("wmr-torque-rbf-paper-gains", [*base, f"controller.robust.eps={eps}"]) for eps in (0.0, 0.05)]
+    return dict(zip(("sign", "boundary"), runs, strict=True))
+
+
+def test_the_exact_sign_law_raises_v_only_by_integration(sign_and_boundary):
+    """V̇ ≤ 0 at every recorded state (δ = 10 > |d|), yet V rises between them: the sign term chatters across
+    e_c = 0 within RK4 steps of 1 ms, which the V growth metric reports."""
+    res = sign_and_boundary["sign"]
+    assert res["lyapunov_dot"].max() <= 0.0
+    growth = lyapunov_metrics(res["lyapunov"])
+    assert growth["rise"] > 0.05 * growth["max"] and np.mean(np.diff(res["lyapunov"]) > 0) > 0.2
+
+
+def test_the_boundary_layer_raises_v_by_its_own_rate(sign_and_boundary):
+    """Inside the layer δ‖e_c‖²/(‖e_c‖ + ε) no longer dominates eᵀd: V̇ > 0 there, and V rises as V̇ says."""
+    res = sign_and_boundary["boundary"]
+    rises = np.diff(res["lyapunov"]) > 0
+    assert res["lyapunov_dot"].max() > 0.0
+    assert np.all(rises <= ((res["lyapunov_dot"][:-1] > 0) | (res["lyapunov_dot"][1:] > 0)))

@@ -1,7 +1,8 @@
 """Every bundled scenario ends where it ended before the architecture changed (the controller's model apart
 from the truth, the one-way layers, the engine's nested jits): the final plant states recorded on main at
-d8475db, to 1e-12. A rewrite that only rounds differently (e.g. r/√s becoming r·rsqrt(s)) moves the chaotic
-and the long runs by far more than that, and fails here."""
+d8475db, to 1e-12 (a scenario whose defaults changed since is pinned where it changed, and the settings it had
+then kept as a named variant, pinned to d8475db's state). A rewrite that only rounds differently (e.g. r/√s
+becoming r·rsqrt(s)) moves the chaotic and the long runs by far more than that, and fails here."""
 
 from __future__ import annotations
 
@@ -43,9 +44,16 @@ FINAL_PLANT_STATE = {
         12.07594159497783, 9.185121624190181, 0.815048457080416,
         0.30923487116757165, -0.00385784686766085,
     ],
-    "wmr-torque-rbf": [
+    # the paper's δ = 10 (what wmr-torque-rbf shipped at d8475db): the same run, ends where it did
+    "wmr-torque-rbf-paper-gains": [
         4.712190979775962, 3.00758814900307, 3.1414992157134436,
         0.0002761223225137268, -0.0004951959295390885,
+    ],
+    # δ = 0.5 since issue 13 (the robust term bounds the RBF's approximation error, not the whole disturbance):
+    # recorded when the default changed
+    "wmr-torque-rbf": [
+        4.712193500936001, 3.0078941795850533, 3.1418199038725447,
+        8.744533695003809e-05, -0.00095710398933192,
     ],
 }
 

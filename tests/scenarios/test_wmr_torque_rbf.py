@@ -13,8 +13,8 @@ from neurotrack.workflows.compare import compare, write_comparison
 @pytest.fixture(scope="module")
 def paper(tmp_path_factory):
     """Both runs of the paper (50 s, dt 1 ms) from the scenario's own [[variants]], written to disk."""
-    comp = compare("wmr-torque-rbf")
-    out = tmp_path_factory.mktemp("wmr-torque-rbf")
+    comp = compare("wmr-torque-rbf-paper-gains")  # the paper's experiment (δ = 10)
+    out = tmp_path_factory.mktemp("wmr-torque-rbf-paper-gains")
     write_comparison(comp, out, plots=True)
     return comp, out
 

@@ -10,21 +10,40 @@ parameters its class declares in ``model_keys``. The laws see the plant only thr
 scalar signals to record. In continuous mode the engine integrates that derivative with the plant;
 in sampled mode ``update`` advances it once per sample period (forward Euler by default, as firmware).
 ``lyapunov`` is a diagnostic: the loop hands it the true plant, which the candidate may read.
+
+*Learned laws and their mutations.* ``learned`` names the state entries whose rates are learning laws
+(weights, parameter estimates). Every such rate passes through ``law_rate(name, rate)`` — the identity —
+before any leakage or projection is applied, which is the hook the test suite turns: ``with_law_factors``
+gives a copy of a controller whose laws are multiplied by traced factors (−1 flips a law, 0 freezes it), so
+the correct law and its mutants run as one vmapped batch, and every Lyapunov test is checked to fail on a
+wrong law.
+
+*Ablations.* ``ablations`` names, for ``neurotrack ablate``, the overrides that switch parts of the law off
+(the standard names in ``ABLATIONS``: ``learning-off`` freezes the weights at their initial values,
+``network-removed`` zeroes the network's output term, ``robust-off`` the robust term, ``adaptation-off``
+freezes a parameter estimate, ``baseline`` removes every learned term); ``full`` is the law as configured.
+A controller declares the ones that apply to it.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
+from neurotrack.description import param, system
 from neurotrack.plants.base import Plant
 from neurotrack.references.base import RefView
 
 Array = jax.Array
 State = Any  # a pytree of arrays
+
+# the standard ablations of a neuro-adaptive law, in the order ``neurotrack ablate`` runs and prints them
+ABLATIONS = ("full", "learning-off", "network-removed", "robust-off", "adaptation-off", "baseline")
 
 
 def model_field() -> Any:
@@ -42,6 +61,17 @@ class Controller:
     plant_kinds: ClassVar[tuple[str, ...]] = ()  # plants whose measurements and inputs this controller fits
     reference_keys: ClassVar[tuple[str, ...]] = ()  # what it reads of the reference's sample
     model_keys: ClassVar[tuple[str, ...]] = ()  # what the law reads of its model (``controller.model.*``)
+    learned: ClassVar[tuple[str, ...]] = ()  # state entries whose rates are learning laws (``law_rate``)
+    ablations: ClassVar[Mapping[str, tuple[str, ...]]] = {}  # name -> ``--set`` overrides (``neurotrack ablate``)
+
+    def ablation_overrides(self) -> dict[str, tuple[str, ...]]:
+        """``full`` (no override) and the declared ablations, standard names first (see ``ABLATIONS``)."""
+        order = [n for n in ABLATIONS if n in self.ablations] + [n for n in self.ablations if n not in ABLATIONS]
+        return {"full": (), **{n: tuple(self.ablations[n]) for n in order if n != "full"}}
+
+    def law_rate(self, name: str, rate: Array) -> Array:
+        """The rate of the learned quantity ``name`` as its law gives it (the identity: the mutation hook)."""
+        return rate
 
     def model_keys_for(self, plant_kind: str) -> tuple[str, ...]:
         """The model parameters the law reads on a plant of ``plant_kind`` (``model_keys`` by default)."""
@@ -104,3 +134,37 @@ def unit_direction(e: Array, eps: Array = 0.0) -> Array:
     denom = n + eps
     safe = jnp.where(denom > 0, denom, 1.0)  # keeps 0/0 out of the value and its derivative
     return jnp.where(denom > 0, e / safe, jnp.zeros_like(e))
+
+
+_MUTABLE: dict[type, type] = {}
+
+
+def _mutable_class(cls: type) -> type:
+    """``cls`` with a traced ``law_factors`` leaf (one factor per entry of ``cls.learned``) on its laws."""
+    if cls not in _MUTABLE:
+        def law_rate(self: Any, name: str, rate: Array) -> Array:
+            factor = self.law_factors[type(self).learned.index(name)]
+            return factor * super(sub, self).law_rate(name, rate)
+
+        sub = type(f"{cls.__name__}Mutable", (cls,), {
+            "__module__": cls.__module__, "__qualname__": f"{cls.__qualname__}Mutable",
+            "__annotations__": {"law_factors": "Array"}, "law_rate": law_rate,
+            "law_factors": param((), doc="factor on each learned law's rate, in the order of ``learned``")})
+        _MUTABLE[cls] = system(sub)
+    return _MUTABLE[cls]
+
+
+def with_law_factors(controller: Controller, factors: Mapping[str, float] | None = None) -> Controller:
+    """A copy of ``controller`` whose learned laws' rates are multiplied by ``factors[name]`` (1 for a name
+    not given): −1 flips a law, 0 freezes it. The factors are traced, so the correct law and its mutants are
+    one compiled program (a vmapped batch). For tests: a Lyapunov test that passes on the law must fail on
+    its mutants."""
+    cls = type(controller)
+    unknown = sorted(set(factors or {}) - set(cls.learned))
+    if unknown:
+        raise ValueError(f"{cls.__name__} learns {', '.join(cls.learned) or 'nothing'}, not {', '.join(unknown)}")
+    values = {f.name: getattr(controller, f.name) for f in dataclasses.fields(controller) if f.init}
+    values.pop("law_factors", None)
+    base = cls.__mro__[1] if cls in _MUTABLE.values() else cls
+    vector = np.asarray([float((factors or {}).get(n, 1.0)) for n in cls.learned], dtype=np.float64)
+    return _mutable_class(base)(**values, law_factors=vector)

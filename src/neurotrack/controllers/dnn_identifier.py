@@ -78,6 +78,7 @@ class DNNIdentifier(ExcitationFields, Controller):
     ideal_W: Array = param((), key="lyapunov.ideal_W", doc="W* if known (rnn)")
 
     plant_kinds = tuple(SUBSYSTEMS)
+    learned = ("Wf", "wg", "W")   # the affine form learns W_f and w_g, the rnn form W
 
     def validate(self, where: str) -> None:
         if self.projection:
@@ -122,6 +123,7 @@ class DNNIdentifier(ExcitationFields, Controller):
         if self.network_form() == "affine":
             xhat_dot = affine_rate(xhat, z, u, self.lam, c["Wf"], c["wg"], self.slope, self.zeta, self.bias)
             Wf_dot, raw = affine_learning(e_id, z, u, self.alpha1, self.alpha2, self.slope, self.zeta, self.bias)
+            Wf_dot, raw = self.law_rate("Wf", Wf_dot), self.law_rate("wg", raw)
             wg_dot = raw
             if self.projection:
                 wg_dot = project_gain_rate(c["wg"], raw, self.gain_sign(x.shape[0]), self.w_min, self.w_max,
@@ -129,7 +131,8 @@ class DNNIdentifier(ExcitationFields, Controller):
             return {"xhat": xhat_dot, "Wf": Wf_dot, "wg": wg_dot}, norm(raw - wg_dot)
         Omega = actuated_rows(*self._sizes())
         # e_id = x̂ − x, so W' = −η e_id σᵀ is eq. (24) with the plant-minus-model error.
-        cdot = {"xhat": rnn_rate(xhat, z, u, self.lam, c["W"], Omega), "W": rnn_learning(-e_id, z, self.eta)}
+        cdot = {"xhat": rnn_rate(xhat, z, u, self.lam, c["W"], Omega),
+                "W": self.law_rate("W", rnn_learning(-e_id, z, self.eta))}
         return cdot, jnp.zeros(())
 
     def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView

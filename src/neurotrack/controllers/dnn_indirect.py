@@ -25,6 +25,9 @@ weights it has learned ("adequate initial values for the control stage", section
 Lyapunov candidate recorded (Theorem 2, eq. 24): V = ½‖e_t‖² + ½‖e_id‖² (``identification``) or
 V = ½‖e‖² (eq. 33, the global variants), plus ‖W̃_f‖²/(2α1) + ‖W̃_g‖²/(2α2) when ideal weights are
 given (they are not known for the robot: the network only approximates M̄⁻¹ and the friction).
+
+``leakage.*`` (networks/leakage.py) adds σ-, e-modification (‖E‖ as the error) or projection to the W_f law,
+which the paper leaves without one (W_g has its projection above).
 """
 
 from __future__ import annotations
@@ -37,6 +40,7 @@ from neurotrack.controllers.excitation import ExcitationFields
 from neurotrack.controllers.kanayama_outer import KanayamaOuterLoop
 from neurotrack.description import option, param, system
 from neurotrack.networks.dynamic import affine_control, affine_learning, affine_rate, affine_weight_lyapunov
+from neurotrack.networks.leakage import LeakageFields
 from neurotrack.networks.projection import check_projection, project_gain_rate
 from neurotrack.plants.diffdrive import DiffDrive, wheel_torques
 from neurotrack.references.base import RefView
@@ -49,7 +53,7 @@ ERRORS = ("identification", "global", "global-wf")
 
 @register("controller", "dnn-indirect")
 @system
-class DNNIndirect(ExcitationFields, KanayamaOuterLoop, Controller):
+class DNNIndirect(LeakageFields, ExcitationFields, KanayamaOuterLoop, Controller):
     """Kanayama outer loop + dynamic-NN indirect adaptive velocity control with W_g projection (000)."""
 
     K1: float = param(3.0, key="gains.K1", check="nonneg", doc="Kanayama longitudinal gain, 1/s (chosen)")
@@ -75,8 +79,17 @@ class DNNIndirect(ExcitationFields, KanayamaOuterLoop, Controller):
     plant_kinds = ("diffdrive",)
     reference_keys = ("pose", "vel")
     model_keys = ("wheel_radius", "half_axle")
+    learned = ("Wf", "wg")
+    # The law is the network's inverse (u = (W_g S')⁻¹(…)): there is no network-free term to keep, so no
+    # network-removed or baseline; learning-off runs the inverse of the initial network.
+    ablations = {
+        "learning-off": ("controller.gains.alpha1=0.0", "controller.gains.alpha2=0.0"),
+        "Wf-learning-off": ("controller.gains.alpha1=0.0",),
+        "Wg-learning-off": ("controller.gains.alpha2=0.0",),
+    }
 
     def validate(self, where: str) -> None:
+        self.check_leakage(where)
         check_projection(self.wg0, self.w_min, self.w_max, self.barrier_rate, where)
 
     def check_model(self, where: str) -> None:
@@ -101,6 +114,8 @@ class DNNIndirect(ExcitationFields, KanayamaOuterLoop, Controller):
         E_g = jnp.where(identifying, e_id, e) if self.error == "global" else e_id
         Wf_dot, _ = affine_learning(E_f, x, u, self.alpha1, self.alpha2, self.slope, self.zeta)
         _, raw = affine_learning(E_g, x, u, self.alpha1, self.alpha2, self.slope, self.zeta)
+        Wf_dot = self.leaked(self.law_rate("Wf", Wf_dot), Wf, self.alpha1, norm(E_f))
+        raw = self.law_rate("wg", raw)
         wg_dot = raw
         if self.projection:
             sign = jnp.where(jnp.broadcast_to(jnp.asarray(self.wg0, float), (2,)) >= 0.0, 1.0, -1.0)

@@ -12,6 +12,10 @@ V = ½(e1² + e2²) + (1 − cos e3)/K2 + ½ e_cᵀ M̄ e_c [+ ½tr(W̃ᵀW̃)/F
 given]. M̄ is the true inertia: a diagnostic, never used by the law. The law's model of the robot is its
 geometry (r, L) alone; mass, inertia, friction and the disturbance are what the network learns.
 ``lyapunov_terms = "velocity"`` keeps only the velocity-loop part V1 (F&L's eq. for the e_c dynamics).
+
+``network.enabled = false`` removes the network's output term f̂ from τ̄ (and stops its learning): a traced
+switch, so the law with and without its network share one compiled (vmappable) program. The laws' own
+e-modification κ is the paper's leakage (no ``leakage.*`` table here).
 """
 
 from __future__ import annotations
@@ -43,6 +47,8 @@ class MLPComputedTorque(KanayamaOuterLoop, Controller):
     Kz: float = param(0.0, key="gains.Kz", check="nonneg", doc="robust term gain (paper gives none)")
     ZB: float = param(0.0, key="gains.ZB", check="nonneg", doc="bound on the ideal weights' norm")
     slope: float = param(1.0, key="network.slope", check="positive", doc="sigmoid slope a")
+    enabled: bool = param(True, key="network.enabled",
+                          doc="f̂ in τ̄ on or off (off: PD + kinematic law); traced, so on and off batch together")
     init_scale: float = param(0.5, key="network.init_scale", check="nonneg",
                               doc="V̂(0) ~ U(−s, s), Ŵ(0) = 0")
     seed: int = param(0, key="network.seed", doc="seed of V̂(0)")
@@ -58,6 +64,13 @@ class MLPComputedTorque(KanayamaOuterLoop, Controller):
     reference_keys = ("pose", "vel")
     model_keys = ("wheel_radius", "half_axle")
     n_in = 6
+    learned = ("W", "V")
+    ablations = {
+        "learning-off": ("controller.gains.F=0.0", "controller.gains.G=0.0"),
+        "network-removed": ("controller.network.enabled=false",),
+        "robust-off": ("controller.gains.Kz=0.0",),
+        "baseline": ("controller.gains.F=0.0", "controller.gains.G=0.0", "controller.network.enabled=false"),
+    }
 
     def validate(self, where: str) -> None:
         if self.n_hidden < 1:
@@ -89,6 +102,9 @@ class MLPComputedTorque(KanayamaOuterLoop, Controller):
         W, V = c["W"], c["V"]
         f_hat, s, ds = mlp_forward(W, V, x, self.slope)
         Wdot, Vdot = lewis_rates(W, V, x, e_c, s, ds, self.F, self.G, self.kappa, self.augmented)
+        on = jnp.asarray(self.enabled, float)   # a leaf, not a Python branch: one program for both runs
+        f_hat = on * f_hat
+        Wdot, Vdot = on * self.law_rate("W", Wdot), on * self.law_rate("V", Vdot)
         z_norm = jnp.sqrt(jnp.sum(W**2) + jnp.sum(V**2))  # ‖Ẑ‖_F of blockdiag(Ŵ, V̂)
         gamma = -self.Kz * (z_norm + self.ZB) * e_c
         tau_bar = self.K4 * e_c + f_hat - gamma

@@ -24,6 +24,9 @@ The law reads no parameter of the pendulum: the recurrent network is its only mo
 given. The paper's proof assumes that the plant *is* the network up to an error decaying as
 ẇ_per = −w_per (its Hypothesis 1) and drops the cross term (1 + K_i) eᵀw of eq. (25), which vanishes
 only for K_i = −1: on the real pendulum V is recorded, not guaranteed to decrease.
+
+``leakage.*`` (networks/leakage.py) adds σ-, e-modification (‖e‖ as the error) or projection to eq. (24),
+which has none in the paper.
 """
 
 from __future__ import annotations
@@ -35,6 +38,7 @@ from neurotrack.controllers.base import Controller, ideal_weight_term, norm
 from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.networks.dynamic import actuated_rows, rnn_learning, rnn_rate
+from neurotrack.networks.leakage import LeakageFields
 from neurotrack.plants.double_pendulum import DoublePendulum
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
@@ -54,7 +58,7 @@ def pd_gains(kp: Array, kd: Array, ki: Array) -> tuple[Array, Array]:
 
 @register("controller", "rnn-pi")
 @system
-class RNNPI(Controller):
+class RNNPI(LeakageFields, Controller):
     """Recurrent neural model + PI law (29) of Pérez et al. 2013 (004)."""
 
     lam: float = param(20.0, key="network.lam", check="positive", doc="λ, A = −λ I (paper: 20)")
@@ -73,8 +77,16 @@ class RNNPI(Controller):
 
     plant_kinds = ("double-pendulum",)
     reference_keys = ("q", "dq", "ddq")
+    learned = ("W",)
+    ablations = {
+        "learning-off": ("controller.gains.eta=0.0",),
+        "network-removed": ("controller.gains.eta=0.0", "controller.network.W0=0.0"),
+        "robust-off": ("controller.gains.upsilon=0.0",),
+        "baseline": ("controller.gains.eta=0.0", "controller.network.W0=0.0"),
+    }
 
     def validate(self, where: str) -> None:
+        self.check_leakage(where)
         want = () if self.form == "scalar" else (N, N)
         for key in ("Kp", "Ki"):
             if self.form != "pd" and jnp.shape(getattr(self, key)) != want:
@@ -117,7 +129,8 @@ class RNNPI(Controller):
         e = x_p - x_r
         x = c["x"]
         cdot = {"x": rnn_rate(x, x, u, self.lam, c["W"], actuated_rows(N, M)),
-                "W": rnn_learning(e, x, self.eta), "ie": e}
+                "W": self.leaked(self.law_rate("W", rnn_learning(e, x, self.eta)), c["W"], self.eta, norm(e)),
+                "ie": e}
         w_per = x - x_p
         signals = {f"xnn_{n}": x[i] for i, n in enumerate(DoublePendulum.state_names)}
         signals.update({f"ie_{n}": c["ie"][i] for i, n in enumerate(DoublePendulum.state_names)})

@@ -21,6 +21,9 @@ the voltage map (K_a, r_e, R_a); it knows nothing of masses, inertias, friction 
 Lyapunov candidate (eq. 12): U = ½ rᵀ M r + ξ̃ᵀ K_p ξ̃ + ½ tr(W̃ᵀW̃)/Γ_W + ½ tr(ṼᵀṼ)/Γ_V, with the true M
 (a diagnostic) and the weight terms only where ideal weights are given (``lyapunov.ideal_W/V``, tests);
 the Ṽ term is kept only while V̂ learns.
+
+``leakage.*`` (networks/leakage.py) adds σ-, e-modification (‖r‖ as the error) or projection to both laws;
+the paper's laws have none (``leakage.mode = "none"``).
 """
 
 from __future__ import annotations
@@ -33,6 +36,7 @@ from neurotrack.controllers.base import Controller, ideal_weight_term, norm
 from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.kinematic.mecanum_ik import rotation, transpose_pinv
+from neurotrack.networks.leakage import LeakageFields
 from neurotrack.networks.mlp import lewis_rates
 from neurotrack.plants.mecanum import Mecanum
 from neurotrack.references.base import RefView
@@ -107,7 +111,7 @@ def voltages(model: Mecanum, theta: Array, tau: Array) -> Array:
 
 @register("controller", "tlnac")
 @system
-class TLNAC(Controller):
+class TLNAC(LeakageFields, Controller):
     """Task-space TLNAC (002 eq. 7a–8): PD on the filtered error + two-layer tanh net + robust term."""
 
     Kv: float = param(25.0, key="gains.Kv", check="positive", doc="K_v (×I), N s/m and N m s/rad")
@@ -125,20 +129,28 @@ class TLNAC(Controller):
     init_scale: float = param(0.1, key="network.init_scale", check="nonneg", doc="V̂(0) ~ U(−s, s); Ŵ(0) = 0")
     seed: int = param(0, key="network.seed", doc="seed of V̂(0)")
     V0: Array = param((), key="network.V0", doc="explicit V̂(0) (inputs × hidden), overrides the random one")
+    W0: Array = param((), key="network.W0", doc="explicit Ŵ(0) (hidden × 3); empty: zeros")
     ideal_W: Array = param((), key="lyapunov.ideal_W", doc="ideal W (hidden × 3), if known (tests)")
     ideal_V: Array = param((), key="lyapunov.ideal_V", doc="ideal V (inputs × hidden), if known (tests)")
 
     plant_kinds = ("mecanum",)
     reference_keys = ("pose",)
     model_keys = ("wheel_radius", "l1", "l2", "K_a", "gear_ratio", "R_a")
+    learned = ("W", "V")
+    ablations = {
+        "learning-off": ("controller.gains.Gamma_W=0.0", "controller.gains.Gamma_V=0.0"),
+        "network-removed": ("controller.network.enabled=false",),
+        "robust-off": ("controller.robust.Kx=0.0", "controller.robust.Ky=0.0", "controller.robust.Kz=0.0"),
+        "baseline": ("controller.network.enabled=false",),
+    }
 
     def validate(self, where: str) -> None:
+        self.check_leakage(where)
         if self.n_hidden < 1:
             raise ConfigError(f"{where}.network.n_hidden: must be >= 1, got {self.n_hidden}")
-        shape = (nn_size(self.inputs), self.n_hidden)
-        for key, value in (("network.V0", self.V0), ("lyapunov.ideal_V", self.ideal_V),
-                           ("lyapunov.ideal_W", self.ideal_W)):
-            want = (self.n_hidden, 3) if key.endswith("W") else shape
+        shape, out = (nn_size(self.inputs), self.n_hidden), (self.n_hidden, 3)
+        for key, value, want in (("network.V0", self.V0, shape), ("lyapunov.ideal_V", self.ideal_V, shape),
+                                 ("lyapunov.ideal_W", self.ideal_W, out), ("network.W0", self.W0, out)):
             if jnp.size(value) and tuple(jnp.shape(value)) != want:
                 raise ConfigError(f"{where}.{key}: expected shape {want[0]}x{want[1]}, "
                                   f"got {'x'.join(map(str, jnp.shape(value)))}")
@@ -154,7 +166,8 @@ class TLNAC(Controller):
         else:
             key = jax.random.PRNGKey(self.seed)
             V0 = self.init_scale * jax.random.uniform(key, shape, minval=-1.0, maxval=1.0)
-        return {"W": jnp.zeros((self.n_hidden, 3)), "V": V0}
+        W0 = jnp.reshape(jnp.asarray(self.W0, float), (self.n_hidden, 3)) if jnp.size(self.W0) else None
+        return {"W": jnp.zeros((self.n_hidden, 3)) if W0 is None else W0, "V": V0}
 
     def errors(self, y: dict[str, Array], ref: RefView) -> tuple[Array, Array, Array, Array]:
         """(ξ̃, ξ̃', r, x): tracking errors, filtered error (eq. 4) and NN input."""
@@ -165,10 +178,16 @@ class TLNAC(Controller):
         return e, ed, r, nn_input(e, ed, xi_d_dot, xi_d_ddot, self.inputs)
 
     def weight_rates(self, W: Array, V: Array, x: Array, r: Array) -> tuple[Array, Array]:
-        """(Ŵ', V̂'): eq. (7b)–(7c); zero when the network is off."""
+        """(Ŵ', V̂'): eq. (7b)–(7c) with the leakage; zero when the network is off."""
         if not self.enabled:
             return jnp.zeros_like(W), jnp.zeros_like(V)
-        return tlnac_rates(W, V, x, r, self.Gamma_W, self.Gamma_V, self.learn_V)
+        Wdot, Vdot = tlnac_rates(W, V, x, r, self.Gamma_W, self.Gamma_V, self.learn_V)
+        Wdot, Vdot = self.law_rate("W", Wdot), self.law_rate("V", Vdot)
+        if self.leakage == "none":
+            return Wdot, Vdot
+        r_norm = norm(r)
+        Vdot = self.leaked(Vdot, V, self.Gamma_V, r_norm, hidden=True) if self.learn_V else Vdot
+        return self.leaked(Wdot, W, self.Gamma_W, r_norm), Vdot
 
     def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView
              ) -> tuple[Array, dict[str, Array], dict[str, Array]]:

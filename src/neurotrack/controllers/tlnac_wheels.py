@@ -20,7 +20,13 @@ output from the state before the update (the continuous-time reading). The firmw
 hard-coded in its updates (``firmware.dt``), independent of the actual sample time.
 
 Reads only the encoder speeds φ̇ and the reference; its model (``controller.model.*``) is the geometry
-r, l1, l2 of the inverse kinematics.
+r, l1, l2 of the inverse kinematics. ``leakage.*`` (networks/leakage.py) adds σ-, e-modification (|r_i| as
+the error) or projection (‖Ŵ_i‖ ≤ W_max per wheel) to the laws; the firmware has none.
+
+Lyapunov candidate (per wheel, summed; a diagnostic): V = ½ m Σ r_i² + ½‖W̃‖²/Γ_W [+ ½‖Ṽ‖²/Γ_V while V̂ learns]
+with the ideal weights when given (``lyapunov.ideal_W/V``). m (``lyapunov.mass``) is the wheel's inertia over
+the torque per count (J/k: the loop is J ṙ_i = −k (u_i − f_i)); on the Mecanum robot the wheels are coupled
+through the body and no such candidate is exact: V is recorded, not guaranteed.
 """
 
 from __future__ import annotations
@@ -28,11 +34,12 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
-from neurotrack.controllers.base import Controller, norm
+from neurotrack.controllers.base import Controller, ideal_weight_term, norm
 from neurotrack.controllers.tlnac import tanh_forward, tlnac_rates
 from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.kinematic.mecanum_ik import inverse_kinematics
+from neurotrack.networks.leakage import LeakageFields
 from neurotrack.plants.mecanum import Mecanum
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
@@ -50,7 +57,7 @@ def desired_wheel_rates(ref: RefView, model: Mecanum) -> Array:
 
 @register("controller", "tlnac-wheels")
 @system
-class TLNACWheels(Controller):
+class TLNACWheels(LeakageFields, Controller):
     """Four independent wheel-speed TLNAC loops in PWM counts (002 sec. IV, firmware)."""
 
     Kv: float = param(25.0, key="gains.Kv", check="nonneg", doc="K_v: firmware kp, counts per rad/s")
@@ -62,6 +69,7 @@ class TLNACWheels(Controller):
     learn_V: bool = option(False, key="network.learn_V", doc="true: eq. (7c) learns V̂ (commented out on the robot)")
     n_hidden: int = option(2, key="network.n_hidden", check="positive", doc="tanh hidden units per wheel")
     V0: Array = param(FIRMWARE_V, key="network.V0", shape=(3, -1), doc="V̂(0) (3 × hidden), same for every wheel")
+    W0: Array = param((), key="network.W0", doc="Ŵ(0) (4 × hidden, one row a wheel); empty: zeros (firmware)")
     pwm_min: float = param(0.0, key="firmware.pwm_min", doc="lower PWM clip (firmware: 0, no reverse)")
     pwm_max: float = param(254.0, key="firmware.pwm_max", check="positive", doc="upper PWM clip, counts")
     volts_at_max: float = param(12.0, key="firmware.volts_at_max", check="positive", doc="volts at pwm_max")
@@ -69,12 +77,29 @@ class TLNACWheels(Controller):
     order: str = option("update-first", key="firmware.order", choices=("update-first", "output-first"),
                         doc="integrate ∫e and Ŵ before the output (firmware) or after")
     dt: float = param(0.1, key="firmware.dt", check="positive", doc="period hard-coded in the firmware's updates, s")
+    lyap_mass: float = param(1.0, key="lyapunov.mass", check="nonneg", doc="m of ½ m Σ r_i²: J/k per wheel")
+    ideal_W: Array = param((), key="lyapunov.ideal_W", doc="ideal Ŵ (4 × hidden), if known (tests)")
+    ideal_V: Array = param((), key="lyapunov.ideal_V", doc="ideal V̂ (3 × hidden, or 4 × 3 × hidden), if known")
 
     plant_kinds = ("mecanum",)
     reference_keys = ("pose",)
     model_keys = ("wheel_radius", "l1", "l2")
+    learned = ("W", "V")
+    ablations = {
+        "learning-off": ("controller.gains.Gamma_W=0.0", "controller.gains.Gamma_V=0.0"),
+        "network-removed": ("controller.network.enabled=false",),
+        "robust-off": ("controller.gains.E=0.0",),
+        "baseline": ("controller.network.enabled=false",),
+    }
 
     def validate(self, where: str) -> None:
+        self.check_leakage(where)
+        for key, value, sizes in (("lyapunov.ideal_W", self.ideal_W, (4 * self.n_hidden,)),
+                                  ("network.W0", self.W0, (4 * self.n_hidden,)),
+                                  ("lyapunov.ideal_V", self.ideal_V, (3 * self.n_hidden, 12 * self.n_hidden))):
+            if jnp.size(value) and jnp.size(value) not in sizes:
+                raise ConfigError(f"{where}.{key}: expected {' or '.join(map(str, sizes))} numbers, "
+                                  f"got {jnp.size(value)}")
         if self.V0.shape[1] != self.n_hidden:
             raise ConfigError(f"{where}.network.V0: has {self.V0.shape[1]} hidden columns, "
                               f"network.n_hidden is {self.n_hidden}")
@@ -87,7 +112,8 @@ class TLNACWheels(Controller):
 
     def initial_state(self, y0: dict[str, Array]) -> dict[str, Array]:
         V0 = jnp.asarray(self.V0, float)
-        return {"phi_err": jnp.zeros(4), "W": jnp.zeros((4, self.n_hidden)),
+        W0 = jnp.reshape(jnp.asarray(self.W0, float), (4, self.n_hidden)) if jnp.size(self.W0) else None
+        return {"phi_err": jnp.zeros(4), "W": jnp.zeros((4, self.n_hidden)) if W0 is None else W0,
                 "V": jnp.broadcast_to(V0, (4, *V0.shape))}
 
     def rates(self, W: Array, V: Array, X: Array, r: Array) -> tuple[Array, Array, Array]:
@@ -97,7 +123,11 @@ class TLNACWheels(Controller):
         def wheel(W_i: Array, V_i: Array, x_i: Array, r_i: Array) -> tuple[Array, Array, Array]:
             phi = tanh_forward(W_i[:, None], V_i, x_i)[1]
             Wdot, Vdot = tlnac_rates(W_i[:, None], V_i, x_i, r_i[None], self.Gamma_W, self.Gamma_V, self.learn_V)
-            return phi, Wdot[:, 0], Vdot
+            Wdot, Vdot = self.law_rate("W", Wdot[:, 0]), self.law_rate("V", Vdot)
+            if self.leakage != "none":
+                Wdot = self.leaked(Wdot, W_i, self.Gamma_W, jnp.abs(r_i))
+                Vdot = self.leaked(Vdot, V_i, self.Gamma_V, jnp.abs(r_i), hidden=True) if self.learn_V else Vdot
+            return phi, Wdot, Vdot
 
         phi, Wdot, Vdot = jax.vmap(wheel)(W, V, X, r)
         if not self.enabled:
@@ -132,3 +162,13 @@ class TLNACWheels(Controller):
         """Forward Euler with the firmware's hard-coded period (``firmware.dt``), as ``inte += 0.1*error``."""
         h = self.dt if self.order == "update-first" else sample_time
         return jax.tree_util.tree_map(lambda a, b: a + h * b, c, cdot)
+
+    def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Mecanum) -> Array:
+        e = desired_wheel_rates(ref, self.model) - y["wheel_rates"]
+        r = e + self.Lam * c["phi_err"]
+        V = 0.5 * self.lyap_mass * jnp.sum(r * r) + ideal_weight_term(self.ideal_W, c["W"], self.Gamma_W)
+        if self.learn_V and jnp.size(self.ideal_V):
+            ideal_V = jnp.broadcast_to(jnp.reshape(jnp.asarray(self.ideal_V, float), (-1, 3, self.n_hidden)),
+                                       (4, 3, self.n_hidden))
+            V = V + ideal_weight_term(ideal_V, c["V"], self.Gamma_V)
+        return V

@@ -16,6 +16,9 @@ program. The controller's model is its geometry (r, b) and the nominal p that p�
 (``controller.model.*``: the masses and inertias it believes); the true M and C reach it only through
 p̂'s adaptation.
 
+``leakage.*`` (networks/leakage.py) adds σ-, e-modification (‖e_c‖ as the error) or projection to the Ŵ law,
+which has none in the paper; p̂'s law is left as it is.
+
 Lyapunov candidate: the velocity part above (the W̃ term only when ``lyapunov.ideal_W`` is given),
 plus V_p = ½‖e_p‖² of eq. (10) when ``lyapunov.terms = "full"``. V_p's rate has the cross terms
 −e1 Δv − e3 Δω of the wheel error, so only the velocity part is monotone in general.
@@ -31,6 +34,7 @@ from neurotrack.description import option, param, system
 from neurotrack.errors import ConfigError
 from neurotrack.kinematic.lyapunov_sinc import pose_error, pose_lyapunov, sinc_law, wheel_speeds
 from neurotrack.kinematic.unicycle import pose_rate
+from neurotrack.networks.leakage import LeakageFields
 from neurotrack.networks.rbf import gaussian_rbf, rbf_output, rbf_weight_rate, ring_centres
 from neurotrack.plants.diffdrive_wheels import DiffDriveWheels, body_velocity, regressor, yaw_rate
 from neurotrack.references.base import RefView
@@ -41,7 +45,7 @@ Array = jax.Array
 
 @register("controller", "torque-rbf")
 @system
-class TorqueRBF(Controller):
+class TorqueRBF(LeakageFields, Controller):
     """Sinc kinematic law, computed torque with p̂ adaptation, Gaussian RBF + robust term (001)."""
 
     KD: Array = param((5.0, 5.0), key="gains.KD", shape=(2,), check="positive", doc="K_D = diag(KD), N m s")
@@ -74,8 +78,18 @@ class TorqueRBF(Controller):
     reference_keys = ("pose", "vel")
     model_keys = ("wheel_radius", "half_axle", "com_offset", "mass_platform", "mass_wheel", "inertia_platform",
                   "inertia_wheel", "inertia_motor")
+    learned = ("p_hat", "W")
+    ablations = {
+        "learning-off": ("controller.gains.Gamma_w=0.0",),
+        "network-removed": ("controller.gains.Gamma_w=0.0",),   # Ŵ(0) = 0: the RBF term is 0 while Ŵ is
+        "robust-off": ("controller.gains.delta=0.0",),
+        "adaptation-off": ("controller.gains.Gamma=[0.0, 0.0, 0.0]",),
+        "tau-nn-off": ("controller.network.enabled=false",),    # the paper's "without τ_NN": RBF and δ term
+        "baseline": ("controller.network.enabled=false", "controller.gains.Gamma=[0.0, 0.0, 0.0]"),
+    }
 
     def validate(self, where: str) -> None:
+        self.check_leakage(where)
         n = self.n_nodes
         if n < 1:
             raise ConfigError(f"{where}.network.n_nodes: must be >= 1, got {n}")
@@ -132,9 +146,10 @@ class TorqueRBF(Controller):
         phi = self.features(e_c)
         on = jnp.asarray(self.enabled, float)   # a leaf, not a Python branch: one program for both runs
         tau_nn = on * (-rbf_output(W, phi) - self.robust(e_c))
-        W_dot = on * rbf_weight_rate(phi, e_c, self.Gamma_w)
+        W_dot = on * self.leaked(self.law_rate("W", rbf_weight_rate(phi, e_c, self.Gamma_w)), W, self.Gamma_w,
+                                 norm(e_c))
         tau = -jnp.asarray(self.KD) * e_c + Y_c @ p_hat + tau_nn
-        p_dot = -jnp.asarray(self.Gamma) * (Y_c.T @ e_c)
+        p_dot = self.law_rate("p_hat", -jnp.asarray(self.Gamma) * (Y_c.T @ e_c))
         signals = {
             "v_c": nu_c[0], "omega_c": nu_c[1], "w_c_right": w_c[0], "w_c_left": w_c[1],
             "ec_right": e_c[0], "ec_left": e_c[1], "norm_ec": norm(e_c),

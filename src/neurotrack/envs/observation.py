@@ -58,13 +58,8 @@ def layout_of(loop: ClosedLoop) -> Layout:
 
 
 def measure(loop: ClosedLoop, x: Array, noise_key: Array) -> dict[str, Array]:
-    """What the controller reads in the period of ``noise_key``: ``plant.measure`` plus ``sim.noise_std``
-    Gaussian noise, drawn exactly as ``ClosedLoop.control`` draws it."""
-    y = loop.plant.measure(x)
-    leaves, treedef = jax.tree_util.tree_flatten(y)
-    keys = jax.random.split(noise_key, len(leaves))
-    noisy = [a + loop.sim.noise_std * jax.random.normal(k, jnp.shape(a)) for a, k in zip(leaves, keys, strict=True)]
-    return jax.tree_util.tree_unflatten(treedef, noisy)
+    """What the controller reads in the period of ``noise_key`` (``ClosedLoop.measure``: the engine's draw)."""
+    return loop.measure(x, noise_key)
 
 
 def errors(loop: ClosedLoop, s: State, t: Array) -> Array:

@@ -34,7 +34,8 @@ class SimSettings:
     record_dt: float = option(0.01, check="positive", doc="spacing of recorded samples, s")
     steady_fraction: float = option(1.0 / 3.0, check="positive", doc="steady window: the last fraction")
     divergence_limit: float = param(1e6, check="positive", doc="|plant state| beyond this is divergence")
-    lyapunov_rate: bool = option(False, doc="record V̇ along the vector field (jvp, continuous mode)")
+    lyapunov_rate: bool = option(False, doc="record V̇ along the vector field (jvp; continuous mode only: "
+                                            "sampled, V's per-period change is the recorded lyapunov's)")
     precision: str = option("float64", choices=("float64", "float32"),
                             doc="arithmetic of the compiled run; float32 for large batches, checked in tests")
     noise_std: float = param(0.0, check="nonneg", doc="std of Gaussian noise on every measurement (sampled)")
@@ -53,6 +54,11 @@ class SimSettings:
         if abs(simulated - self.t_final) > 1e-9 * max(self.t_final, 1.0):  # a run ends on a recorded instant
             raise ConfigError(f"{where}.t_final: {self.t_final:g} s is not a whole number of record_dt = "
                               f"{self.record_dt:g} s (the run would end at {simulated:g} s)")
+        if self.mode == "sampled" and self.lyapunov_rate:
+            # a sampled controller's state jumps once a period: V has no rate, only a change per period
+            raise ConfigError(f"{where}.lyapunov_rate: needs sim.mode = 'continuous'; in sampled mode record "
+                              "every period (record_dt = sample_time) and read the change of the recorded "
+                              "lyapunov (metrics.lyapunov_metrics: its rises)")
         if self.mode != "sampled":
             for name in ("noise_std", "jitter"):
                 if float(getattr(self, name)) > 0:
@@ -108,15 +114,21 @@ class ClosedLoop:
             s["hold"] = jnp.zeros(len(self.plant.input_names))
         return s
 
+    def measure(self, x: Array, noise_key: Array | None = None) -> Any:
+        """What the controller reads of plant state ``x``: ``plant.measure``, plus ``sim.noise_std`` Gaussian noise
+        on every leaf when a key is given (the sampled run's, the environments' and the ROS robot's one draw)."""
+        y = self.plant.measure(x)
+        if noise_key is None:
+            return y
+        leaves, treedef = jax.tree_util.tree_flatten(y)
+        keys = jax.random.split(noise_key, len(leaves))
+        return jax.tree_util.tree_unflatten(treedef, [a + self.sim.noise_std * jax.random.normal(k, jnp.shape(a))
+                                                      for a, k in zip(leaves, keys, strict=True)])
+
     def control(self, s: State, t: Array, noise_key: Array | None = None
                 ) -> tuple[Array, Any, dict[str, Array], RefView]:
         """Measure (with noise when a key is given), sample the reference, run the controller; u saturated."""
-        y = self.plant.measure(s["plant"])
-        if noise_key is not None:
-            leaves, treedef = jax.tree_util.tree_flatten(y)
-            keys = jax.random.split(noise_key, len(leaves))
-            y = jax.tree_util.tree_unflatten(treedef, [a + self.sim.noise_std * jax.random.normal(k, jnp.shape(a))
-                                                       for a, k in zip(leaves, keys, strict=True)])
+        y = self.measure(s["plant"], noise_key)
         rv = RefView(self.reference, s["ref"], t)
         u, cdot, signals = self.controller.step(s["ctrl"], y, rv)
         return self.plant.saturate(u), cdot, signals, rv

@@ -30,13 +30,8 @@ MODE = "ros2"  # Result.mode of a run closed over ROS 2
 
 
 def measured(loop: ClosedLoop, s: State, k: Any) -> dict[str, Any]:
-    """The plant's measurement of period ``k`` with the engine's noise (as ``ClosedLoop.control`` adds it)."""
-    noise_key, _ = period_keys(loop, k)
-    y = loop.plant.measure(s["plant"])
-    leaves, treedef = jax.tree_util.tree_flatten(y)
-    keys = jax.random.split(noise_key, len(leaves))
-    return jax.tree_util.tree_unflatten(treedef, [a + loop.sim.noise_std * jax.random.normal(kk, jnp.shape(a))
-                                                  for a, kk in zip(leaves, keys, strict=True)])
+    """The plant's measurement of period ``k`` with the engine's noise (``ClosedLoop.measure``)."""
+    return loop.measure(s["plant"], period_keys(loop, k)[0])
 
 
 def record(loop: ClosedLoop, s: State, t: Any, u: Any) -> dict[str, Any]:

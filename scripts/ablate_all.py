@@ -1,0 +1,343 @@
+"""Produce docs/ablations.md: does each paper's network do the work? (issue 13)
+
+Runs ``neurotrack ablate`` (the workflow ``neurotrack.workflows.ablate.ablate``, what the command calls) on every
+default scenario at every standard level, the disturbance-size ranges of the scenarios where the network does not
+matter, the per-wheel firmware's learning rate against the robot's log, the RBF's robust gain δ, TLNAC's weights
+over 600 s with each leakage option, and the exact sign law's V growth; prints each table and writes them all.
+
+    python scripts/ablate_all.py                      # everything (about 10 min on 2 busy cores)
+    python scripts/ablate_all.py --robust 8           # the main tables with 8 drawn robots per cell
+    python scripts/ablate_all.py --skip-long          # without the 600 s leakage runs
+    python scripts/ablate_all.py --out /tmp/ablations.md
+
+Every number in the document comes from this script; the prose around the tables says what they show and was
+written from them (rerun after a change to a scenario or a law, and read the tables again).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import time
+from pathlib import Path
+
+import numpy as np
+
+from neurotrack.host import configure
+
+configure()
+
+import jax  # noqa: E402
+
+jax.config.update("jax_enable_x64", True)
+
+from neurotrack.metrics import lyapunov_metrics, position_rms_steady  # noqa: E402
+from neurotrack.runner import run_batch, run_scenario  # noqa: E402
+from neurotrack.scenarios import load_scenario  # noqa: E402
+from neurotrack.workflows.ablate import ablate, markdown_tables, parse_levels  # noqa: E402
+from neurotrack.workflows.explog import load_log, replay_controller  # noqa: E402
+
+DEFAULTS = ("wmr-mlp-computed-torque", "wmr-torque-rbf", "mecanum-tlnac", "mecanum-tlnac-wheels", "wmr-dnn-indirect",
+            "pendulum-rnn-pi")
+RANGE = "unmodelled-x0,unmodelled-x1,unmodelled-x2,unmodelled-x4,unmodelled-x8"
+READING = {
+    "wmr-mlp-computed-torque": (
+        "The network does the work: with its weights frozen (Ŵ(0) = 0, so its output is 0: learning-off, "
+        "network-removed and baseline coincide) the PD velocity loop K4 e_c alone leaves decimetres; with learning "
+        "the robot tracks to about a centimetre, at every level. The robust term is off in the scenario (K_z = 0), "
+        "so robust-off is the scenario itself. The paper's gains fail for another reason (the velocity loop's lag "
+        "m/K4 = 20 s, not friction: see the scenario's notes, paper_gains)."),
+    "wmr-torque-rbf": (
+        "With δ = 0.5, the bound of the RBF's approximation error of d(t) (measured ≤ 0.42 N m; the paper's δ = 10 "
+        "is ten times the whole disturbance), the RBF does the work: freezing its weights (learning-off; "
+        "network-removed is the same scenario, Ŵ(0) = 0) multiplies the error by the contribution below. "
+        "tau-nn-off is the paper's 'without τ_NN' (RBF and δ term off) and baseline also freezes p̂. "
+        "adaptation-off (p̂ frozen at 0.6 p) costs little: the RBF, an adaptive bias near e_c = 0, takes up the "
+        "parameter error too. The paper's δ = 10 ships as wmr-torque-rbf-paper-gains; its table is below."),
+    "mecanum-tlnac": (
+        "The network does almost all the work: without it the PD + robust term cannot supply the motors' back-EMF "
+        "damping D ξ̇ (decimetres); with it the circle is tracked to tens of micrometres. The robust term's small "
+        "gains (K_x = K_y = K_z = 0.001) change little. network.enabled is a static option, so the ablations run "
+        "as two compiled programs."),
+    "mecanum-tlnac-wheels": (
+        "The firmware's network makes the per-wheel loop worse at every level: with Γ_W = 1500 and the firmware's "
+        "Euler step of 0.1 s, Ŵ += 0.1·1500·(Φ̂ − Φ̂'V̂ᵀx)·r moves by hundreds of counts a period and the wheels "
+        "fall into a 0/254 PWM limit cycle; without it the PI law (K_v = 25, K_p = 150) holds the mean speeds (its "
+        "own limit cycle on wheels 1 and 4 on this nominal motor, see the scenario's notes). The learning-rate "
+        "table below shows that no Γ_W helps."),
+    "wmr-dnn-indirect": (
+        "The law is the network's inverse (u = (W_g S')⁻¹(…)), so there is no network-free law to compare with: "
+        "learning-off runs the inverse of the initial network (W_f = W_g = 0.01), which leaves decimetres. Both "
+        "laws matter: with W_f frozen (the friction and drift term) the error is tens of times larger, with W_g "
+        "frozen (the input gain, M̄⁻¹) a few times."),
+    "pendulum-rnn-pi": (
+        "The learning does nothing measurable (ratios 1.00-1.03 at every level), and the disturbance-size range "
+        "below shows it stays so up to 8× the scenario's disturbance and friction: see the section on the pendulum."),
+}
+
+
+def timed(label: str, fn, *args, **kwargs):
+    t0 = time.perf_counter()
+    out = fn(*args, **kwargs)
+    print(f"  [{label}: {time.perf_counter() - t0:.0f} s]", flush=True)
+    return out
+
+
+def contribution_line(study) -> str:
+    return "Network contribution (learning-off / full): " + ", ".join(
+        f"{lv} **{r:.3g}×**" for lv, r in study.contribution().items()) + "."
+
+
+def main_tables(robust: int, varies: list[str]) -> tuple[str, dict[str, float]]:
+    out = ["## The six default scenarios, at every level\n",
+           "Levels: `nominal`; `unmodelled-x2`: the truth's friction and disturbance doubled; `model-30%` / "
+           "`model+30%`: the controller's model 30 % wrong in every mass and inertia (through `controller.model.*` "
+           "where the law reads masses, torque-rbf; where it reads none — every law that learns its model of the "
+           "dynamics — its belief cannot be wrong and the truth moves instead: truth = nominal / (1 ± 0.3)).\n"]
+    nominal = {}
+    for name in DEFAULTS:
+        cmd = f"neurotrack ablate {name}" + (f" --robust {robust}" if robust else "")
+        print(cmd, flush=True)
+        study = timed(name, ablate, name, parse_levels(None), samples=robust, varies=varies)
+        text = markdown_tables(study)
+        print(text)
+        out += [f"### {name}\n", f"`{cmd}` ({len(study.plan.cells)} runs, {study.programs} compiled "
+                f"program{'s' * (study.programs != 1)})\n", text, contribution_line(study) + "\n",
+                READING[name] + "\n"]
+        nominal[name] = study.contribution()["nominal"]
+    return "\n".join(out), nominal
+
+
+def robust_section(samples: int) -> str:
+    name = "wmr-mlp-computed-torque"
+    cmd = f"neurotrack ablate {name} --robust {samples}"
+    print(cmd, flush=True)
+    study = timed(cmd, ablate, name, parse_levels(None), samples=samples)
+    text = markdown_tables(study)
+    print(text)
+    return (f"## With drawn robots: `{cmd}`\n\n"
+            f"{samples} robots per cell, drawn from the scenario's `[tune] robust` list "
+            f"({', '.join(study.plan.varies)}, "
+            "the same draws in every cell, as a sweep's samples), the levels applied on top of each; "
+            f"{len(study.plan.cells)} runs in {study.programs} compiled program(s):\n\n" + text + "\n"
+            + contribution_line(study) + "\n")
+
+
+def ranges() -> str:
+    out = ["## Over a range of disturbance sizes\n",
+           "Where the network does not matter, does it start to matter when the plant has more of what it is there "
+           "to compensate? `unmodelled-xK` scales the truth's friction and disturbance amplitudes by K (K = 0: "
+           "none).\n"]
+    for name, only, why, note in (
+            ("pendulum-rnn-pi", ["learning-off"], "the pendulum's viscous friction and its disturbance torque",
+             "The learning stays idle at every size."),
+            ("mecanum-tlnac-wheels", ["learning-off"], "the per-wheel viscous and Coulomb friction",
+             "The network makes the wheels worse at every size until, at 8×, the friction defeats both laws."),
+            ("wmr-torque-rbf-paper-gains", ["learning-off", "tau-nn-off"],
+             "the paper's disturbance d(t) = (sin 0.25t, cos 0.25t) N m, with the paper's δ = 10",
+             "With the paper's δ = 10 the RBF starts to matter only when the disturbance outgrows δ (from d × 4); "
+             "removing τ_NN as a whole (RBF and δ term, the paper's comparison) costs what the δ term did.")):
+        cmd = f"neurotrack ablate {name} --levels {RANGE} --only {','.join(only)}"
+        print(cmd, flush=True)
+        study = timed(name, ablate, name, parse_levels(RANGE), only=only)
+        text = markdown_tables(study)
+        print(text)
+        out += [f"### {name}: {why} × K\n", f"`{cmd}`\n", text, contribution_line(study) + " " + note + "\n"]
+    return "\n".join(out)
+
+
+def delta_table() -> str:
+    deltas, amps = (0.0, 0.3, 0.5, 1.0, 3.0, 10.0), (1.0, 2.0, 4.0)
+    cells = list(itertools.product(deltas, amps, (None, "controller.gains.Gamma_w=0.0")))
+    scs = [load_scenario("wmr-torque-rbf", [f"controller.gains.delta={d}", f"plant.disturbance_amp=[{a}, {a}]",
+                                            *([g] if g else [])]) for d, a, g in cells]
+    res = timed("δ table", run_batch, scs)
+    err = {c: position_rms_steady(r.metrics()) for c, r in zip(cells, res, strict=True)}
+    head = "| δ (N m) | " + " | ".join(f"d × {a:g}: full (mm) | d × {a:g}: contribution" for a in amps) + " |\n"
+    head += "| ---: |" + " ---: | ---: |" * len(amps) + "\n"
+    rows = "".join(f"| {d:g} | " + " | ".join(
+        f"{1e3 * err[(d, a, None)]:.3g} | {err[(d, a, 'controller.gains.Gamma_w=0.0')] / err[(d, a, None)]:.3g}"
+        for a in amps) + " |\n" for d in deltas)
+    text = head + rows
+    print(text)
+    return ("## wmr-torque-rbf: the robust gain δ decides whether the RBF matters\n\n"
+            "Steady position RMS of the full law, and the network contribution (Γ_w = 0 / full), against δ and the "
+            "disturbance's size (the paper's d(t) × 1, 2, 4), every other setting the scenario's (one vmapped "
+            "batch of 36 runs):\n\n" + text + "\n"
+            "The full law's error hardly depends on δ: what δ does not compensate, the RBF does. From δ ≈ |d| "
+            "up, the robust term takes the whole disturbance and the RBF is idle; the paper's δ = 10 is ten times "
+            "the disturbance. The scenario ships δ = 0.5, above the RBF's measured approximation error "
+            "(‖ε‖ ≤ 0.42 N m after the start), the role the theory gives it (V̇ ≤ −e_cᵀK_De_c − (δ − ‖ε‖)‖e_c‖).\n")
+
+
+def wheels_table() -> str:
+    log = load_log()
+    Gs = (0.0, 0.1, 1.0, 10.0, 100.0, 1500.0)
+    gains = ((25.0, 150.0), (12.0, 72.0))
+    cells = list(itertools.product(gains, Gs))
+    scs = [load_scenario("mecanum-tlnac-wheels", [f"controller.gains.Kv={kv}", f"controller.gains.Kp={kp}",
+                                                  f"controller.gains.Gamma_W={g}"]) for (kv, kp), g in cells]
+    res = timed("Γ_W table", run_batch, scs)
+    lines = ["| K_v, K_p | Γ_W | position RMS, t ≥ 26.7 s (cm) | wheel speed std, t ≥ 10 s (rad/s) | "
+             "firmware on the log's speeds: PWM RMS vs the log (counts) |\n| --- | ---: | ---: | --- | --- |\n"]
+    for ((kv, kp), g), sc, r in zip(cells, scs, res, strict=True):
+        st = r.t >= 10.0
+        std = ", ".join(f"{r[f'w{i}'][st].std():.2f}" for i in range(1, 5))
+        rep = "–"
+        if kv == 25.0:
+            pwm = replay_controller(sc.loop, log)
+            rep = ", ".join(f"{x:.0f}" for x in np.sqrt(np.mean((pwm - log.pwm) ** 2, axis=0)))
+        lines.append(f"| {kv:g}, {kp:g} | {g:g} | {100 * position_rms_steady(r.metrics()):.3g} | {std} | {rep} |\n")
+    log_std = ", ".join(f"{x:.2f}" for x in log.speeds[100:].std(axis=0))
+    text = "".join(lines)
+    print(text)
+    return ("## mecanum-tlnac-wheels: the firmware's learning rate against the robot's log\n\n"
+            "The sampled firmware (0.1 s) on the nominal motor model at each Γ_W (the log says G = 1500), with the "
+            f"firmware's gains and with K_v = 12, K_p = 72 (Λ = 6, inside Jury's bound). The log's own wheel "
+            f"speeds have a standard deviation of {log_std} rad/s after 10 s.\n\n" + text + "\n"
+            "The firmware law replayed on the logged speeds reproduces the logged PWM only for Γ_W ≤ 0.1 (a few "
+            "counts; from Γ_W = 10 wheels 1 and 4 are pinned at 254): the robot ran with its network effectively "
+            "off, whatever the log's G column says. In simulation no Γ_W > 0 helps: the error grows with Γ_W, and "
+            "even on the stable PI gains Γ_W = 0.1 already shakes the wheels by about 1 rad/s. The desired wheel "
+            "speeds are constant, so the integral term already cancels what the per-wheel friction does at them, "
+            "and the network, updated by forward Euler at 0.1 s with Γ_W·0.1 counts per unit error, can only add a "
+            "discrete-time instability. A negative result: on this experiment the per-wheel network cannot "
+            "earn its place; the task-space TLNAC (mecanum-tlnac) shows what the network does where the PD "
+            "law cannot supply the damping.\n")
+
+
+def pendulum_section() -> str:
+    return ("## pendulum-rnn-pi: why eq. (24) does nothing here\n\n"
+            "Where learning starts (Ŵ = 0, the neural model on the plant), eq. (24) acts on the tracking only "
+            "through the feedforward −Ŵσ(x_r): its effect on the candidate's rate is exactly "
+            "−η σ(x)ᵀσ(x_r) e_vᵀM(q)⁻¹e_v (checked to 1e-9 at 64 states by "
+            "`tests/controllers/test_rnn_pi.py`). Integrated, Ŵσ(x_r) ≈ η∫e σᵀσ dt: in the actuated rows the "
+            "integral of the rate error, i.e. one more position feedback, of gain ησᵀσ ≤ 4η = 4, beside the matrix "
+            "PD/PI gains (k_p = 25, k_d = 10, k_i = 5) and the robust term Υ(½ + ½‖Ŵ‖²)e. And the recurrent model "
+            "cannot learn the pendulum: its position rows ẋ = −20x + (Ŵσ(x))_pos decay to zero where the plant's "
+            "angles integrate its rates, and the law learns from the tracking error e, not from the model's error "
+            "x − x_p. The disturbance-size table above shows the learning "
+            "staying idle from no disturbance to 8× the scenario's. A negative result: no uncertainty of the "
+            "kind the paper names (friction, bounded disturbances) makes this network matter under these gains.\n")
+
+
+def leakage_table() -> str:
+    modes = {"none (the paper's)": [], "σ-modification, σ = 1e-4": ["controller.leakage.mode=sigma",
+                                                                    "controller.leakage.sigma=1e-4"],
+             "e-modification, κ = 1e-3": ["controller.leakage.mode=e-mod", "controller.leakage.kappa=1e-3"],
+             "projection, ‖Ŵ‖ ≤ 200, ‖V̂‖ ≤ 20": ["controller.leakage.mode=projection", "controller.leakage.bound=200",
+                                                   "controller.leakage.bound_hidden=20"],
+             "projection, ‖Ŵ‖ ≤ 300, ‖V̂‖ ≤ 20": ["controller.leakage.mode=projection", "controller.leakage.bound=300",
+                                                   "controller.leakage.bound_hidden=20"],
+             "projection, ‖Ŵ‖ ≤ 300, ‖V̂‖ ≤ 20, exact (rate = inf)": [
+                 "controller.leakage.mode=projection", "controller.leakage.bound=300",
+                 "controller.leakage.bound_hidden=20", "controller.leakage.rate=inf"],
+             "projection, ‖Ŵ‖ ≤ 20, ‖V̂‖ ≤ 20": ["controller.leakage.mode=projection", "controller.leakage.bound=20",
+                                                  "controller.leakage.bound_hidden=20"]}
+    lines = ["| leakage | ‖Ŵ‖ at 30, 120, 300, 600 s | ‖V̂‖ at 30, 120, 300, 600 s | x, y RMS over 400-600 s (mm) |\n"
+             "| --- | --- | --- | --- |\n"]
+    for label, sets in modes.items():
+        r = timed(label, run_scenario, "mecanum-tlnac", ["sim.t_final=600", "sim.record_dt=1.0", *sets])
+        idx = [int(np.searchsorted(r.t, s)) for s in (30.0, 120.0, 300.0, 600.0)]
+        W = ", ".join(f"{r['norm_W'][i]:.3g}" for i in idx)
+        V = ", ".join(f"{r['norm_V'][i]:.3g}" for i in idx)
+        tr = r.metrics()["tracking"]
+        lines.append(f"| {label} | {W} | {V} | {1e3 * tr['x']['rms_steady']:.3g}, "
+                     f"{1e3 * tr['y']['rms_steady']:.3g} |\n")
+    text = "".join(lines)
+    print(text)
+    return ("## Bounded weights over long runs (mecanum-tlnac, 600 s)\n\n"
+            "`--set sim.t_final=600` with each `controller.leakage.mode` (networks/leakage.py; the slow test "
+            "`tests/networks/test_leakage.py` checks the same runs):\n\n" + text + "\n"
+            "The paper's laws (7b)–(7c) have no leakage and their weights drift without bound: the tracking error "
+            "itself never excites every direction of Ŵ and V̂, and what it leaves integrates, and the tracking "
+            "degrades with it. Each of the three options stops the drift; e-modification and the projection at a "
+            "bound near what the network needs (‖Ŵ‖ ≤ 200) track better than the paper's law did over its 30 s (the "
+            "nominal table above), σ-modification pays for its constant leak with a bias. The projection bounds "
+            "the drift, not the error: a bound well above the need (300) lets Ŵ drift up to it and the tracking "
+            "degrade on the way, a bound below it (20) cripples the network. Its face must attract "
+            "(leakage.rate, 100 1/s by default): the exact switching projection (rate = inf) does not keep the "
+            "bound under fixed-step RK4 at Γ = 1500, each tangential step on the sphere adding to the norm.\n")
+
+
+def lyapunov_section() -> str:
+    base = ["controller.lyapunov.terms=velocity", "sim.t_final=10", "sim.record_dt=0.001", "sim.lyapunov_rate=true"]
+    lines = ["| robust term | max V̇ at the records | steps where V rose | Σ rises | largest climb / max V |\n"
+             "| --- | ---: | ---: | ---: | ---: |\n"]
+    for label, eps in (("exact sign e_c/‖e_c‖ (robust.eps = 0)", 0.0), ("boundary layer, ε = 0.05", 0.05)):
+        for name in ("wmr-torque-rbf-paper-gains", "wmr-torque-rbf"):
+            r = timed(label, run_scenario, name, [*base, f"controller.robust.eps={eps}"])
+            m = lyapunov_metrics(r["lyapunov"])
+            delta = float(load_scenario(name).loop.controller.delta)
+            lines.append(f"| {label}, δ = {delta:g} | {r['lyapunov_dot'].max():.3g} | "
+                         f"{100 * np.mean(np.diff(r['lyapunov']) > 0):.0f} % | {m['rise']:.3g} | "
+                         f"{m['rise_fraction']:.3g} |\n")
+    text = "".join(lines)
+    print(text)
+    return ("## V growth as a metric: the exact sign law in RK4\n\n"
+            "wmr-torque-rbf's velocity candidate V = ½e_cᵀMe_c + ½p̃ᵀΓ⁻¹p̃ over the first 10 s at dt = 1 ms, recorded "
+            "every step with its exact rate (`metrics.lyapunov_metrics`; `neurotrack ablate` writes its "
+            "`lyapunov.max_rise` and `lyapunov.rise_fraction` for every run):\n\n" + text + "\n"
+            "With the paper's δ = 10 (> ‖d‖, so V̇ ≤ −e_cᵀK_De_c − (δ − ‖d − Ŵᵀφ‖)‖e_c‖ ≤ 0 in theory) and the "
+            "exact sign law, V̇ ≤ 0 at every recorded state, yet V rises in about half of the steps: the sign term "
+            "switches across e_c = 0 inside RK4's stages (chattering), an integration artefact the rate cannot show "
+            "and the growth metric does. The boundary layer rises too, but by its own rate: inside the layer "
+            "δ‖e_c‖²/(‖e_c‖ + ε) no longer dominates e_cᵀd (V̇ > 0 there, as the recorded rate says). With δ = 0.5 "
+            "this candidate, which lacks the RBF's weight-error term (its ideal weights are unknown), is not a "
+            "Lyapunov function of the loop: V̇ > 0 is allowed, and the mutation tests check the RBF's law on a plant "
+            "whose disturbance the RBF represents exactly. "
+            "In sampled mode `sim.lyapunov_rate = true` is refused (V has no rate when the controller's state jumps "
+            "once a period); recorded once a period, the increments of `lyapunov` are its ΔV per period, which the "
+            "same metric sums.\n")
+
+
+HEADER = """# Does the network do the work? Ablations of the five papers' controllers
+
+Produced by `python scripts/ablate_all.py` (issue 13): every table is `neurotrack ablate` or a batch of runs
+over the same core, at the settings shown. **Network contribution** = steady-window error with the weights
+frozen at their initial values (`learning-off`) / the error of the full law. The standard ablations (each
+controller declares those that apply to it, `Controller.ablations`): `full`; `learning-off` (every learning rate
+0); `network-removed` (the network's output term zero); `robust-off` (the robust term's gains 0);
+`adaptation-off` (a parameter estimate frozen: torque-rbf's p̂); `baseline` (every learned term removed, the
+robust term kept). An ablation that resolves to the same scenario as an earlier one is marked `(= that one)`
+and not run twice. The headline error is `position.rms_steady` (x, y steady RMS combined, metres; the
+pendulum: `q1.rms_steady`, rad), over each scenario's steady window.
+
+Summary at the nominal level:
+
+{summary}
+"""
+
+
+def summary_rows(texts: dict[str, float]) -> str:
+    rows = "| scenario | network contribution (nominal) | verdict |\n| --- | ---: | --- |\n"
+    for name, r in texts.items():
+        verdict = ("the network does the work" if r >= 2 else
+                   "the network makes it worse (a negative result, below)" if r < 0.5 else
+                   "the network does not matter (a negative result, below)")
+        rows += f"| {name} | {r:.3g}× | {verdict} |\n"
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent.parent / "docs" / "ablations.md")
+    ap.add_argument("--robust", type=int, default=0, help="drawn robots per cell of the main tables (0: nominal)")
+    ap.add_argument("--vary", action="append", default=[], help="--vary of --robust (default: each [tune] robust)")
+    ap.add_argument("--skip-long", action="store_true", help="skip the 600 s leakage runs")
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    body, nominal = main_tables(args.robust, args.vary)
+    parts = [HEADER.format(summary=summary_rows(nominal)), body, robust_section(8), delta_table(), ranges(),
+             wheels_table(),
+             pendulum_section(), lyapunov_section()]
+    if not args.skip_long:
+        parts.append(leakage_table())
+    parts.append(f"\n_Generated in {time.perf_counter() - t0:.0f} s by `python scripts/ablate_all.py"
+                 f"{f' --robust {args.robust}' if args.robust else ''}`._\n")
+    args.out.write_text("\n".join(parts))
+    print(f"wrote {args.out}")
+
+
+if __name__ == "__main__":
+    main()

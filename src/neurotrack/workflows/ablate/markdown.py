@@ -1,0 +1,38 @@
+"""An ablation study as Markdown: the headline error per ablation and level, and the network contribution."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+
+def _fmt(x: float) -> str:
+    if isinstance(x, float) and math.isinf(x):
+        return "diverged" if x > 0 else "-inf"
+    if isinstance(x, float) and math.isnan(x):
+        return "–"
+    return f"{x:.3g}"
+
+
+def markdown_tables(study: Any) -> str:
+    """Two tables: mean headline error (with min–max over samples when there are several) per ablation ×
+    level, ablations aliased to an earlier one marked, then the error ratio to ``full`` of every ablation."""
+    levels = [lv.name for lv in study.plan.levels]
+    summary = {(s["ablation"], s["level"]): s for s in study.summary()}
+    several = study.plan.samples > 1
+    head = "| ablation | " + " | ".join(levels) + " |\n| --- |" + " ---: |" * len(levels) + "\n"
+    err, ratio = head, head
+    for abl in study.plan.ablations:
+        name = abl + (f" (= {study.plan.aliases[abl]})" if abl in study.plan.aliases else "")
+        cells = [summary[(abl, lv)] for lv in levels]
+        err += f"| {name} | " + " | ".join(
+            _fmt(c["mean"]) + (f" [{_fmt(c['min'])}, {_fmt(c['max'])}]" if several and math.isfinite(c["mean"])
+                               else "") + (f" ({c['diverged']}/{c['n']} diverged)" if 0 < c["diverged"] < c["n"]
+                                           else "")
+            for c in cells) + " |\n"
+        if abl != "full":
+            ratio += f"| {name} | " + " | ".join(_fmt(c["ratio"]) for c in cells) + " |\n"
+    n = f"{study.plan.samples} samples per cell ({', '.join(study.plan.varies)})" if study.plan.samples else \
+        "one run per cell"
+    return (f"`{study.metric}` (mean over the samples; [min, max]), {n}:\n\n{err}\n"
+            f"Error ratio to `full` (network contribution = the `learning-off` row):\n\n{ratio}")

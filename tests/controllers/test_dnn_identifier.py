@@ -1,0 +1,76 @@
+"""The identifier's learning laws (000 eq. 16–17, 25–26; 004 eq. 24), each against its mutants: on a plant that
+*is* a network of the identifier's form, V = ½‖e_id‖² + the weight-error terms has V̇ = −Σλ e_id² for the correct
+laws (Theorem 1); started with e_id(0) = 0 and the weights wrong, a flipped or frozen law lets V rise."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+from mutation import CORRECT, MUTANTS, factors, lyapunov_holds
+
+from neurotrack.controllers.base import with_law_factors
+from neurotrack.description import param, system
+from neurotrack.plants.double_pendulum import DoublePendulum
+from neurotrack.scenarios.loader import build_scenario
+from neurotrack.sim import ClosedLoop, simulate
+
+LAW_MUTATIONS = (("dnn-identifier", "Wf"), ("dnn-identifier", "wg"), ("dnn-identifier", "W"))
+LAM = 5.0
+W_STAR = 0.8 * np.random.default_rng(2).normal(size=(4, 4))
+
+
+@system
+class NetworkPendulum(DoublePendulum):
+    """A four-state plant that is the fixed-input network of 004: ẋ = −λx + W* tanh(x) + Ω u, Ω = [0; I]."""
+
+    W_star: jax.Array = param(tuple(map(tuple, W_STAR)))
+
+    def dynamics(self, x, u, t):
+        return -LAM * x + jnp.asarray(self.W_star) @ jnp.tanh(x) + jnp.concatenate([jnp.zeros(2), u])
+
+
+def _scenario(form: str):
+    """The affine identifier on the dnn-plant (000's network with known W_f*, W_g*), or the rnn identifier on a
+    pendulum's kind (its plant swapped for the exact network below); short runs with V̇ recorded."""
+    ctrl = {"kind": "dnn-identifier", "network": {"lam": LAM}, "gains": {"alpha1": 4.0, "alpha2": 3.0, "eta": 2.0},
+            "excitation": {"amplitude": [2.0, 2.0], "seed": 3}}
+    if form == "affine":
+        plant = {"kind": "dnn-plant", "lam": [LAM, LAM], "Wf": [[1.0, -0.5], [0.3, 2.0]], "wg": [0.8, 1.5],
+                 "zeta": 0.1}
+        ctrl["lyapunov"] = {"ideal_Wf": plant["Wf"], "ideal_wg": plant["wg"]}
+    else:
+        plant = {"kind": "double-pendulum", "q0": [0.3, -0.2]}
+        ctrl["lyapunov"] = {"ideal_W": W_STAR.tolist()}
+    return build_scenario({"name": f"identifier-{form}", "plant": plant, "controller": ctrl,
+                           "sim": {"t_final": 3.0, "dt": 1e-3, "record_dt": 0.01, "lyapunov_rate": True},
+                           "reference": {"kind": "line"} if form == "affine" else {"kind": "duffing"}})
+
+
+@pytest.fixture(scope="module")
+def mutation_runs():
+    runs = {}
+    for form, quantities in (("affine", ("Wf", "wg")), ("rnn", ("W",))):
+        loop = _scenario(form).loop
+        plant = loop.plant if form == "affine" else NetworkPendulum(q0=np.array([0.3, -0.2]))
+        for quantity in quantities:
+            for mutant in (CORRECT, *MUTANTS):
+                ctrl = with_law_factors(loop.controller, factors(quantity, mutant))
+                runs[quantity, mutant] = simulate(ClosedLoop(plant=plant, controller=ctrl, reference=loop.reference,
+                                                             sim=loop.sim)).records
+    return runs
+
+
+@pytest.mark.parametrize("quantity", ["Wf", "wg", "W"])
+def test_each_law_keeps_v_non_increasing(mutation_runs, quantity):
+    rec = mutation_runs[quantity, CORRECT]
+    assert lyapunov_holds(rec)
+    e2 = sum(rec[k] ** 2 for k in rec if k.startswith("eid_"))
+    np.testing.assert_allclose(rec["lyapunov_dot"], -LAM * e2, atol=1e-9 * np.max(np.abs(rec["lyapunov_dot"])))
+
+
+@pytest.mark.parametrize("mutant", sorted(MUTANTS))
+@pytest.mark.parametrize("quantity", ["Wf", "wg", "W"])
+def test_a_flipped_or_frozen_law_fails_the_lyapunov_test(mutation_runs, quantity, mutant):
+    assert not lyapunov_holds(mutation_runs[quantity, mutant])
