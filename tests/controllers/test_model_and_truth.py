@@ -17,7 +17,7 @@ from neurotrack.description import configurable
 from neurotrack.references.base import RefView
 from neurotrack.scenarios import list_scenarios, load_scenario
 
-SCENARIOS = [name for name, _ in list_scenarios()]
+SCENARIOS = [name for name, _ in list_scenarios() if not name.endswith("-tuned")]  # -tuned: the base's law, other gains
 
 
 def _leaves(desc) -> dict[str, jax.Array]:

@@ -19,7 +19,7 @@ T = 0.5
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [n for n, _ in nt.list_scenarios()])
+@pytest.mark.parametrize("name", [n for n, _ in nt.list_scenarios() if not n.endswith("-tuned")])  # -tuned: other gains
 def test_every_scenario_zero_residual_is_its_sampled_run_and_passes_check_env(name):
     st = SAMPLE.get(name, nt.load_scenario(name).loop.sim.sample_time)
     over = [f"sim.t_final={T}", f"sim.sample_time={st}"]

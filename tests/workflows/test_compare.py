@@ -115,7 +115,9 @@ def test_cli_bad_spec_is_exit_2(monkeypatch, capsys):
     assert "expected LABEL:KEY=VALUE" in capsys.readouterr().err
 
 
-WITH_VARIANTS = [name for name, _ in list_scenarios() if find_scenario(name).get("variants")]
+# the -tuned copies carry their base's variants with other gains: the base runs them
+WITH_VARIANTS = [name for name, _ in list_scenarios()
+                 if find_scenario(name).get("variants") and not name.endswith("-tuned")]
 
 
 @pytest.mark.slow

@@ -1,0 +1,92 @@
+"""The run as a differentiable function of the tuned values, and the objective computed inside JAX.
+
+``diff_run(loop, cut_every, remat)`` is ``sim.simulate.run_loop`` (the same steps, records, divergence
+freeze, and output dict) with two additions a gradient needs:
+
+* ``cut_every`` (truncated windows): the state's derivative is cut (``stop_gradient``) at every
+  ``cut_every``-th recorded instant. Where the closed loop is chaotic, the derivative of the state after a
+  long run with respect to a gain grows exponentially and says nothing about the gain's effect on the
+  tracking error; cut into windows, the gradient is the sum of each window's error derivative from the
+  state it started at: bounded, and descending it still lowers the error (truncated backpropagation
+  through time). (The bundled pendulum's reference is chaotic but its tracking loop contracts: its full
+  200 s gradient is as tame as the windowed one.)
+* ``remat`` (reverse mode): each recorded interval is recomputed in the backward pass
+  (``jax.checkpoint``), so the memory is one state per recorded instant instead of per RK4 step.
+
+``smooth_score`` is a run's score as ``objective.Objective.score`` gives it from ``metrics.py`` — the
+trapezoid-rule RMS over the steady window (the records at t ≥ t_final·(1 − steady_fraction)) or over the
+whole run, ``position.rms_steady`` as hypot of the x and y ones, plus the weighted effort — but on the
+recorded arrays in JAX, so it can be differentiated; +inf when the run diverged. It equals the metric of
+the same run to rounding (``tests/workflows/tune/test_grad.py``).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import jax
+import jax.numpy as jnp
+
+from neurotrack.result_set import POSITION
+from neurotrack.sim.closed_loop import ClosedLoop
+from neurotrack.sim.simulate import _derivative_shared, _record_shared, _step_shared, diverged
+from neurotrack.workflows.tune.objective import Objective
+
+Array = jax.Array
+
+
+def diff_run(loop: ClosedLoop, cut_every: int | None = None, remat: bool = False) -> dict[str, Any]:
+    """``run_loop``'s output (records, final, diverged, diverged_record), differentiable as described above."""
+    sim = loop.sim
+    m, h = sim.steps_per_record, sim.base_dt
+    s0 = jax.tree_util.tree_map(lambda x: jnp.asarray(x, dtype=jnp.result_type(x)), loop.initial_state())
+
+    def chunk(carry: tuple, j: Array) -> tuple[tuple, dict[str, Array]]:
+        s, bad, j_bad = carry
+        if cut_every:
+            cut = (j % cut_every == 0) & (j > 0)
+            s = jax.tree_util.tree_map(lambda a: jnp.where(cut, jax.lax.stop_gradient(a), a), s)
+        k0 = j * m
+        s1, rec = _step_shared(loop, s, k0, True)
+        s1 = jax.lax.fori_loop(1, m, lambda i, x: _step_shared(loop, x, k0 + i, True)[0], s1)
+        now_bad = diverged(loop, s1)
+        newly = now_bad & ~bad
+        s_keep = jax.tree_util.tree_map(lambda a, b: jnp.where(bad | now_bad, a, b), s, s1)
+        return (s_keep, bad | now_bad, jnp.where(newly, j, j_bad)), rec
+
+    body = jax.checkpoint(chunk) if remat else chunk
+    init = (s0, jnp.asarray(False), jnp.asarray(sim.n_records, dtype=jnp.int32))
+    (s_end, bad, j_bad), recs = jax.lax.scan(body, init, jnp.arange(sim.n_records, dtype=jnp.int32))
+    t_end = jnp.asarray(float(sim.n_records * m * h))
+    if sim.mode == "sampled":
+        u, _, signals, _ = loop.control(s_end, t_end)
+        last = _record_shared(loop, s_end, t_end, u, signals)
+    else:
+        sdot, u, signals = _derivative_shared(loop, s_end, t_end)
+        last = _record_shared(loop, s_end, t_end, u, signals, sdot)
+    recs = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a, b[None]]), recs, last)
+    return {"records": recs, "final": s_end, "diverged": bad, "diverged_record": j_bad}
+
+
+def _mean_square(t: Array, e2: Array, weight: Array) -> Array:
+    """(1/ΔT) ∫ e² dt by the trapezoid rule over the segments whose left end has ``weight`` 1."""
+    dt = jnp.diff(t) * weight[:-1]
+    return jnp.sum(0.5 * (e2[1:] + e2[:-1]) * dt) / jnp.sum(dt)
+
+
+def smooth_score(records: dict[str, Array], diverged: Array, loop: ClosedLoop, objective: Objective) -> Array:
+    """A run's score from its records (see the module docstring)."""
+    t = records["t"]
+    sim = loop.sim
+    steady = (t >= sim.t_final * (1.0 - sim.steady_fraction)).astype(t.dtype)
+    whole = jnp.ones_like(t)
+    if objective.metric == POSITION:
+        value = jnp.sqrt(_mean_square(t, records["e_x"] ** 2, steady) + _mean_square(t, records["e_y"] ** 2, steady))
+    else:
+        name = objective.signal if objective.signal in objective.inputs else f"e_{objective.signal}"
+        weight = steady if objective.kind == "rms_steady" else whole
+        value = jnp.sqrt(_mean_square(t, records[name] ** 2, weight))
+    if objective.effort_weight:
+        effort = sum(_mean_square(t, records[u] ** 2, whole) for u in objective.inputs)
+        value = value + objective.effort_weight * jnp.sqrt(effort)
+    return jnp.where(diverged | ~jnp.isfinite(value), jnp.inf, value)
