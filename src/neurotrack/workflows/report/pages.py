@@ -8,6 +8,7 @@ from typing import Any
 
 import pandas as pd
 
+from neurotrack.description import flatten_table
 from neurotrack.result_set import DIVERGED, LABEL, T_DIVERGED
 from neurotrack.workflows.animate.source import RunOnDisk, read_run, runs_of, set_table
 from neurotrack.workflows.replay_log import COLUMNS
@@ -99,17 +100,9 @@ def run_page(d: Path, animation: bool = True) -> Page:
     return page
 
 
-def _flat(doc: dict[str, Any], prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in doc.items():
-        if not prefix and k in SKIP_KEYS:
-            continue
-        key = f"{prefix}{k}"
-        if isinstance(v, dict):
-            out.update(_flat(v, key + "."))
-        else:
-            out[key] = v
-    return out
+def _flat(doc: dict[str, Any]) -> dict[str, Any]:
+    """The resolved document as dotted keys (``description.flatten_table``), its bookkeeping keys left out."""
+    return flatten_table({k: v for k, v in doc.items() if k not in SKIP_KEYS})
 
 
 def differences(runs: list[RunOnDisk]) -> str:

@@ -38,8 +38,8 @@ class ParamSpec:
 
     @property
     def column(self) -> str:
-        """The parameter's name in Optuna and its column in the tables: ``controller.gains.KD[0]``."""
-        return self.key if self.index is None else f"{self.key}[{','.join(map(str, self.index))}]"
+        """The parameter's name in Optuna and its column in the tables: ``controller.gains.KD[0]`` (the sweep's)."""
+        return self.vary.column
 
     @property
     def canonical(self) -> str:
