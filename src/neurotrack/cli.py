@@ -124,12 +124,14 @@ def _interrupted(signum: int, frame: object) -> None:
     """Say so once, then unwind: output directories remove what they had not finished (exit 130)."""
     from neurotrack import interrupts
 
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C while unwinding changes nothing
     if not interrupts.pending():
         interrupts.mark()
         typer.echo("interrupted", err=True)
-    if not interrupts.in_gc_callback(frame):  # Python would print and swallow it there: the next safe point raises
-        raise KeyboardInterrupt
+    if interrupts.unsafe_to_raise(frame):  # an import, a gc callback, an eval: again once it has returned
+        interrupts.redeliver()
+        return
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C while unwinding changes nothing
+    raise KeyboardInterrupt
 
 
 if __name__ == "__main__":

@@ -1,0 +1,78 @@
+"""Where a Ctrl-C may not be raised at once, and that the command line's handler raises it just after."""
+
+from __future__ import annotations
+
+import gc
+import subprocess
+import sys
+import textwrap
+
+from neurotrack import interrupts
+
+
+def test_an_ordinary_frame_is_safe():
+    assert not interrupts.unsafe_to_raise(sys._getframe())
+
+
+def test_an_evaluated_string_a_gc_callback_and_an_import_are_not(tmp_path, monkeypatch):
+    assert eval("__import__('neurotrack.interrupts').interrupts.unsafe_to_raise(__import__('sys')._getframe())")
+    seen: list[bool] = []
+
+    def callback(phase, info):
+        seen.append(interrupts.unsafe_to_raise(sys._getframe()))
+
+    gc.callbacks.append(callback)
+    try:
+        gc.collect()
+    finally:
+        gc.callbacks.remove(callback)
+    assert seen and all(seen)
+    (tmp_path / "probe_module.py").write_text(
+        "import sys\nfrom neurotrack import interrupts\nUNSAFE = interrupts.unsafe_to_raise(sys._getframe())\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    import probe_module
+
+    assert probe_module.UNSAFE
+
+
+PROGRAM = """
+import os, signal, sys, time
+from neurotrack.cli import _interrupted
+
+signal.signal(signal.SIGINT, _interrupted)
+try:
+    {work}
+    deadline = time.monotonic() + 20
+    while time.monotonic() < deadline:  # the redelivered Ctrl-C lands here
+        time.sleep(0.005)
+    sys.exit(1)
+except KeyboardInterrupt:
+    print("raised after", {after}, flush=True)
+    sys.exit(130)
+"""
+
+
+def _run(tmp_path, work: str, after: str) -> subprocess.CompletedProcess:
+    script = tmp_path / "program.py"
+    script.write_text(PROGRAM.format(work=work, after=after))
+    return subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=60,
+                          cwd=tmp_path)
+
+
+def test_ctrl_c_inside_an_eval_is_raised_after_it_and_the_exit_code_stays_130(tmp_path):
+    # raised inside the eval, CPython 3.11 would record it as unhandled and end the process by SIGINT (-2)
+    res = _run(tmp_path, "done = []; eval(\"__import__('os').kill(__import__('os').getpid(), 2) or "
+                         "done.append(sum([i for i in range(10**6)]))\")", "*done")
+    assert (res.returncode, res.stderr.strip(), res.stdout.strip()) == (130, "interrupted",
+                                                                         f"raised after {sum(range(10**6))}")
+
+
+def test_ctrl_c_inside_an_import_leaves_the_module_whole(tmp_path):
+    (tmp_path / "slow_module.py").write_text(textwrap.dedent("""
+        import os
+        os.kill(os.getpid(), 2)
+        TOTAL = sum([i for i in range(10**6)])  # runs to the end: nothing half-initialised
+    """))
+    res = _run(tmp_path, "import slow_module", "sys.modules['slow_module'].TOTAL")
+    assert (res.returncode, res.stderr.strip(), res.stdout.strip()) == (130, "interrupted",
+                                                                         f"raised after {sum(range(10**6))}")
