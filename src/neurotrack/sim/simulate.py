@@ -112,8 +112,15 @@ def _step(loop: ClosedLoop, s: State, k: Array, stage_loop: bool) -> tuple[State
 _step_shared = jax.jit(_step, static_argnums=3)  # see _derivative_shared
 
 
-def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False) -> dict[str, Any]:
-    """The whole run as one traceable function (jit / vmap it); ``stage_loop``: see ``rk4_step``."""
+def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False, cut_every: int | None = None,
+             remat: bool = False) -> dict[str, Any]:
+    """The whole run as one traceable function (jit / vmap it); ``stage_loop``: see ``rk4_step``.
+
+    For gradients through the run (the tuner's ``--method grad``): ``cut_every`` stops the state's derivative
+    at every ``cut_every``-th recorded instant (truncated windows), and ``remat`` recomputes each recorded
+    interval in the backward pass (``jax.checkpoint``: one state kept per record, not per step). Neither
+    changes the values; with neither, the traced program is the plain run's.
+    """
     sim = loop.sim
     m, h = sim.steps_per_record, sim.base_dt  # steps per record, seconds per step
     s0 = loop.initial_state() if s0 is None else s0
@@ -122,6 +129,9 @@ def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False
 
     def chunk(carry: tuple, j: Array) -> tuple[tuple, dict[str, Array]]:
         s, bad, j_bad = carry
+        if cut_every:
+            cut = (j % cut_every == 0) & (j > 0)
+            s = jax.tree_util.tree_map(lambda a: jnp.where(cut, jax.lax.stop_gradient(a), a), s)
         k0 = j * m
         s1, rec = _step_shared(loop, s, k0, stage_loop)
         s1 = jax.lax.fori_loop(1, m, lambda i, x: _step_shared(loop, x, k0 + i, stage_loop)[0], s1)
@@ -131,7 +141,8 @@ def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False
         return (s_keep, bad | now_bad, jnp.where(newly, j, j_bad)), rec
 
     init = (s0, jnp.asarray(False), jnp.asarray(sim.n_records, dtype=jnp.int32))
-    (s_end, bad, j_bad), recs = jax.lax.scan(chunk, init, jnp.arange(sim.n_records, dtype=jnp.int32))
+    body = jax.checkpoint(chunk) if remat else chunk
+    (s_end, bad, j_bad), recs = jax.lax.scan(body, init, jnp.arange(sim.n_records, dtype=jnp.int32))
     t_end = jnp.asarray(float(sim.n_records * m * h))  # weakly typed, as a step's time: one derivative trace
     if sim.mode == "sampled":
         u, _, signals, _ = loop.control(s_end, t_end)

@@ -75,14 +75,38 @@ def cluster_chunks(address: str, manifest: dict[str, Any], missing: list[int]
     if not missing:
         yield iter(())
         return
+    with connected(address) as (client, worker_s), \
+            contextlib.closing(_stream(client, address, manifest, missing, worker_s)) as it:
+        yield it
+
+
+@contextlib.contextmanager
+def connected(address: str) -> Iterator[tuple[Any, float]]:
+    """(a Dask client of the scheduler at ``address``, the worker bound in seconds): reached within the connect
+    bound, a first worker with this neurotrack version checked, closed quietly on exit (the sweep's and the
+    tuner's clusters)."""
     connect_s, worker_s = timeouts()
     client = _connect(address, connect_s)
     try:
         _check_workers(client, address, worker_s)
-        with contextlib.closing(_stream(client, address, manifest, missing, worker_s)) as it:
-            yield it
+        yield client, worker_s
     finally:
         _close(client)
+
+
+def gather_bounded(client: Any, address: str, futures: list[Any], worker_s: float) -> list[Any]:
+    """Each future's result, in order, once all are done; the wait bounded by the watchdog, every future cancelled
+    on the way out (a failure, an interrupt)."""
+    watch = _Watchdog(client, address, worker_s)
+    try:
+        while not all(f.done() for f in futures):
+            watch.check()
+            time.sleep(POLL_S)
+        return [_rows(f, k, address) for k, f in enumerate(futures)]
+    finally:
+        for f in futures:
+            with contextlib.suppress(Exception):
+                f.cancel()
 
 
 def _close(client: Any) -> None:

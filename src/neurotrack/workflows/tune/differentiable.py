@@ -1,7 +1,7 @@
 """The run as a differentiable function of the tuned values, and the objective computed inside JAX.
 
 ``diff_run(loop, cut_every, remat)`` is ``sim.simulate.run_loop`` (the same steps, records, divergence
-freeze, and output dict) with two additions a gradient needs:
+freeze, and output dict) with its two options for a gradient:
 
 * ``cut_every`` (truncated windows): the state's derivative is cut (``stop_gradient``) at every
   ``cut_every``-th recorded instant. Where the closed loop is chaotic, the derivative of the state after a
@@ -29,7 +29,7 @@ import jax.numpy as jnp
 
 from neurotrack.result_set import POSITION
 from neurotrack.sim.closed_loop import ClosedLoop
-from neurotrack.sim.simulate import _derivative_shared, _record_shared, _step_shared, diverged
+from neurotrack.sim.simulate import run_loop
 from neurotrack.workflows.tune.objective import Objective
 
 Array = jax.Array
@@ -37,35 +37,7 @@ Array = jax.Array
 
 def diff_run(loop: ClosedLoop, cut_every: int | None = None, remat: bool = False) -> dict[str, Any]:
     """``run_loop``'s output (records, final, diverged, diverged_record), differentiable as described above."""
-    sim = loop.sim
-    m, h = sim.steps_per_record, sim.base_dt
-    s0 = jax.tree_util.tree_map(lambda x: jnp.asarray(x, dtype=jnp.result_type(x)), loop.initial_state())
-
-    def chunk(carry: tuple, j: Array) -> tuple[tuple, dict[str, Array]]:
-        s, bad, j_bad = carry
-        if cut_every:
-            cut = (j % cut_every == 0) & (j > 0)
-            s = jax.tree_util.tree_map(lambda a: jnp.where(cut, jax.lax.stop_gradient(a), a), s)
-        k0 = j * m
-        s1, rec = _step_shared(loop, s, k0, True)
-        s1 = jax.lax.fori_loop(1, m, lambda i, x: _step_shared(loop, x, k0 + i, True)[0], s1)
-        now_bad = diverged(loop, s1)
-        newly = now_bad & ~bad
-        s_keep = jax.tree_util.tree_map(lambda a, b: jnp.where(bad | now_bad, a, b), s, s1)
-        return (s_keep, bad | now_bad, jnp.where(newly, j, j_bad)), rec
-
-    body = jax.checkpoint(chunk) if remat else chunk
-    init = (s0, jnp.asarray(False), jnp.asarray(sim.n_records, dtype=jnp.int32))
-    (s_end, bad, j_bad), recs = jax.lax.scan(body, init, jnp.arange(sim.n_records, dtype=jnp.int32))
-    t_end = jnp.asarray(float(sim.n_records * m * h))
-    if sim.mode == "sampled":
-        u, _, signals, _ = loop.control(s_end, t_end)
-        last = _record_shared(loop, s_end, t_end, u, signals)
-    else:
-        sdot, u, signals = _derivative_shared(loop, s_end, t_end)
-        last = _record_shared(loop, s_end, t_end, u, signals, sdot)
-    recs = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a, b[None]]), recs, last)
-    return {"records": recs, "final": s_end, "diverged": bad, "diverged_record": j_bad}
+    return run_loop(loop, stage_loop=True, cut_every=cut_every, remat=remat)
 
 
 def _mean_square(t: Array, e2: Array, weight: Array) -> Array:

@@ -12,20 +12,11 @@ and a rerun evaluates them again (``study``).
 from __future__ import annotations
 
 import contextlib
-import time
 from collections.abc import Callable, Iterator
 from typing import Any
 from uuid import uuid4
 
-from neurotrack.workflows.sweep.distributed import (
-    POLL_S,
-    _check_workers,
-    _close,
-    _connect,
-    _rows,
-    _Watchdog,
-    timeouts,
-)
+from neurotrack.workflows.sweep.distributed import connected, gather_bounded
 from neurotrack.workflows.tune.evaluate import Item, compute_call
 
 ClusterCall = Callable[[dict[str, Any], list[list[Item]], int], list[list[dict[str, Any]]]]
@@ -34,27 +25,13 @@ ClusterCall = Callable[[dict[str, Any], list[list[Item]], int], list[list[dict[s
 @contextlib.contextmanager
 def cluster_runner(address: str) -> Iterator[ClusterCall]:
     """A function running chunks of items on the cluster at ``address`` (reached and checked on entry)."""
-    connect_s, worker_s = timeouts()
-    client = _connect(address, connect_s)
-    try:
-        _check_workers(client, address, worker_s)
+    with connected(address) as (client, worker_s):
         tag = uuid4().hex[:8]
         counter = iter(range(1 << 62))
 
         def run(spec: dict[str, Any], chunks: list[list[Item]], call: int) -> list[list[dict[str, Any]]]:
             futures = [client.submit(compute_call, spec, chunk, call, key=f"neurotrack-tune-{tag}-{next(counter):06d}",
                                      pure=False) for chunk in chunks]
-            watch = _Watchdog(client, address, worker_s)
-            try:
-                while not all(f.done() for f in futures):
-                    watch.check()
-                    time.sleep(POLL_S)
-                return [_rows(f, k, address) for k, f in enumerate(futures)]
-            finally:
-                for f in futures:
-                    with contextlib.suppress(Exception):
-                        f.cancel()
+            return gather_bounded(client, address, futures, worker_s)
 
         yield run
-    finally:
-        _close(client)
