@@ -1,4 +1,5 @@
-"""``neurotrack replay-log``: a simulated Mecanum run next to the Nexus robot's experiment log (002)."""
+"""``neurotrack replay-log``: a simulated Mecanum run next to the Nexus robot's experiment log (002), or next to
+a ROS 2 recording of a Mecanum run (``--log run.mcap``, made by ``neurotrack ros2 / ros2-sim --record``)."""
 
 from __future__ import annotations
 
@@ -14,7 +15,8 @@ def print_table(data: dict[str, Any]) -> None:
 
     from neurotrack.workflows.replay_log import COLUMNS
 
-    table = Table(title=f"{data['scenario']} vs log (steady: t ≥ {data['steady_from_s']:.3g} s)")
+    recorded = f", a recording of {data['log_scenario']}" if data.get("log_scenario") else ""
+    table = Table(title=f"{data['scenario']} vs log{recorded} (steady: t ≥ {data['steady_from_s']:.3g} s)")
     cols = [(k, h) for k, h in COLUMNS if k in data["wheels"][0]]
     for _, h in cols:
         table.add_column(h, justify="right")
@@ -40,7 +42,9 @@ def register(app: typer.Typer) -> None:
     @app.command("replay-log")
     def replay_log(
         scenario: Annotated[str, typer.Argument(help="scenario name or TOML file")] = "mecanum-tlnac-wheels",
-        log: Annotated[str | None, typer.Option("--log", help="experiment log (.mat); default: bundled")] = None,
+        log: Annotated[str | None, typer.Option("--log", help="experiment log (.mat), or a ROS 2 recording "
+                                                              "(.mcap) of a Mecanum run; default: the bundled "
+                                                              ".mat")] = None,
         set_: Annotated[list[str] | None, typer.Option("--set", metavar="KEY=VALUE",
                                                        help="dotted override KEY=VALUE")] = None,
         out: Annotated[Path | None, typer.Option(metavar="DIR",

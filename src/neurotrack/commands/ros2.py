@@ -2,7 +2,9 @@
 
 Both need the ``ros`` extra (``pip install 'neurotrack[ros]'``: the ROS 2 Python wheels, no system ROS).
 Words after ``--ros-args`` go to ROS (``-p controller.gains.K4:=2.0``, ``-r /neurotrack/odom:=/odom``).
-Ctrl-C stops either node: one line, exit 130. Topics and the lock-step protocol: docs/ros2.md.
+Ctrl-C stops either node: one line, exit 130. ``--record FILE.mcap`` records the node's topics (finished on
+Ctrl-C too; ``neurotrack replay-log --log FILE.mcap`` reads a Mecanum one). Topics, lock-step, recording:
+docs/ros2.md.
 """
 
 from __future__ import annotations
@@ -21,6 +23,8 @@ SetFileOpt = Annotated[Path | None, typer.Option("--set-file", metavar="FILE",
                                                  help="TOML file of overrides, applied before --set")]
 DomainOpt = Annotated[int | None, typer.Option("--domain-id", metavar="N",
                                                help="ROS domain (default: $ROS_DOMAIN_ID, else 0)")]
+RecordOpt = Annotated[Path | None, typer.Option(metavar="FILE.mcap", help="record the node's topics to an MCAP "
+                                                                          "file (finished on Ctrl-C too)")]
 ROS_ARGS = {"allow_extra_args": True, "ignore_unknown_options": True}
 
 
@@ -47,16 +51,20 @@ def ros2_cmd(ctx: typer.Context, name: NameArg, set_: SetOpt = None, set_file: S
                                                                                   "(.npz: learned weights)")] = None,
              save_state: Annotated[Path | None, typer.Option(metavar="FILE", help="write the state when the node "
                                                                                   "stops (also on Ctrl-C)")] = None,
+             record: RecordOpt = None,
              ) -> None:
     """Run a scenario's controller as a ROS 2 node: measurement in, wheel torques or voltages out."""
     _ros_imports()
     from neurotrack.workflows.ros2.controller_node import run_controller
 
     stats = run_controller(name, _overrides(set_, set_file), trigger=trigger, duration=duration, domain_id=domain_id,
-                           ros_args=list(ctx.args), load_state=load_state, save_state=save_state, say=typer.echo)
+                           ros_args=list(ctx.args), load_state=load_state, save_state=save_state, record=record,
+                           say=typer.echo)
     typer.echo(stats.summary())
     if save_state is not None:
         typer.echo(f"wrote {save_state}")
+    if record is not None:
+        typer.echo(f"wrote {record} ({stats.recorded} messages)")
 
 
 def ros2_sim_cmd(ctx: typer.Context, name: NameArg, set_: SetOpt = None, set_file: SetFileOpt = None,
@@ -67,16 +75,21 @@ def ros2_sim_cmd(ctx: typer.Context, name: NameArg, set_: SetOpt = None, set_fil
                                                                              "wall clock")] = False,
                  out: Annotated[Path | None, typer.Option(metavar="DIR", help="directory for metrics, time "
                                                                               "series, figures")] = None,
-                 no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the PNG figures")] = False) -> None:
+                 no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the PNG figures")] = False,
+                 record: RecordOpt = None) -> None:
     """Simulate a scenario's robot as a ROS 2 node, in lock-step with the controller; print its tracking."""
     _ros_imports()
     from neurotrack.commands._console import print_run
     from neurotrack.outdir import output_dir
     from neurotrack.workflows.ros2.sim_node import run_sim
 
+    if record is not None:  # a bad path is one line before the node starts, as a bad --out is
+        from neurotrack.workflows.ros2.recording import check_record_path
+
+        check_record_path(record)
     with output_dir(out) as tmp:
         result = run_sim(name, _overrides(set_, set_file), duration=duration, domain_id=domain_id,
-                         ros_args=list(ctx.args), real_time=real_time, say=typer.echo)
+                         ros_args=list(ctx.args), real_time=real_time, record=record, say=typer.echo)
         print_run(result.metrics())
         x = result.extra
         typer.echo(f"lock-step: {x['periods']} periods, waiting for the input: median {x['input_wait_ms_median']:.2f} "
@@ -85,6 +98,8 @@ def ros2_sim_cmd(ctx: typer.Context, name: NameArg, set_: SetOpt = None, set_fil
             result.save(tmp, plots=not no_plots)
     if out is not None:
         typer.echo(f"wrote {out}/")
+    if record is not None:
+        typer.echo(f"wrote {record} ({result.extra['recorded']} messages)")
     if result.diverged:
         raise typer.Exit(3)
 

@@ -2,7 +2,8 @@
 
 ``load_log`` reads and validates the log: variable ``v2``, one row per 0.1 s sample, 10 columns
 (time, wheel speeds ω1..ω4 in rad/s, PWM counts 1..4, learning gain G). Anything else is a
-``ConfigError`` naming the file. The helpers compare a simulated run with it:
+``ConfigError`` naming the file. A ROS 2 recording (``.mcap``, ``neurotrack ros2 / ros2-sim --record``) of a
+Mecanum robot is read as such a log too (``load_recording``). The helpers compare a simulated run with it:
 
 * ``log_pose``: the robot's pose from the logged wheel speeds through the forward kinematics
   ξ̇ = R(θ)E⁺φ̇ (how the paper's figs. 4–5 were made: the robot never measured ξ);
@@ -30,6 +31,9 @@ LOG_NAME = "nexus_tlnac_exp_g1500.mat"
 N_COLUMNS = 10
 PWM_RANGE = (0.0, 254.0)
 WHEELS = (1, 2, 3, 4)
+MCAP_SUFFIX = ".mcap"
+WHEEL_JOINTS = ("wheel1", "wheel2", "wheel3", "wheel4")  # the Mecanum robot's JointState (ros2/message_layout)
+RECORDED_JITTER = 0.25  # a recording's sample periods may differ by this fraction of their median (a robot's timer)
 
 
 @dataclass(frozen=True)
@@ -39,8 +43,10 @@ class ExperimentLog:
     t: np.ndarray        # (N,) s
     speeds: np.ndarray   # (N, 4) rad/s, the mean over the 0.1 s before each t
     pwm: np.ndarray      # (N, 4) counts
-    gain: float          # the G column (constant)
+    gain: float          # the G column (constant); a recording: the recorded controller's Γ_W (nan if none)
     source: str
+    recorded: bool = False   # from an MCAP recording (``load_recording``)
+    scenario: str | None = None  # the recorded scenario's name, when the recording says
 
     @property
     def sample_time(self) -> float:
@@ -58,11 +64,14 @@ def bundled_log_path() -> Path:
     return Path(__file__).resolve().parent / "data" / LOG_NAME
 
 
-def load_log(path: str | Path | None = None) -> ExperimentLog:
-    """Read and validate the experiment log; the bundled one when ``path`` is None."""
+def load_log(path: str | Path | None = None, volts_per_count: float | None = None) -> ExperimentLog:
+    """Read and validate the experiment log; the bundled one when ``path`` is None; a ``.mcap`` recording by
+    ``load_recording`` (``volts_per_count``: its inputs' conversion when the recording does not say)."""
     p = Path(path) if path is not None else bundled_log_path()
     if not p.is_file():
         raise ConfigError(f"log file '{p}' does not exist")
+    if p.suffix == MCAP_SUFFIX:
+        return load_recording(p, volts_per_count)
     import scipy.io
 
     try:
@@ -98,6 +107,103 @@ def validate_log(v2: np.ndarray, source: str = "log") -> ExperimentLog:
     if np.ptp(gain) > 0:
         raise ConfigError(f"log file '{source}': column 9 (the gain G) is not constant")
     return ExperimentLog(t=t, speeds=speeds, pwm=pwm, gain=float(gain[0]), source=source)
+
+
+def _recorded_table(metadata: dict[str, str], source: str) -> dict[str, Any]:
+    """The recorded scenario (resolved TOML of the metadata), checked to be a Mecanum robot; {} if none."""
+    import tomllib
+
+    if "scenario_toml" not in metadata:
+        return {}
+    try:
+        table = tomllib.loads(metadata["scenario_toml"])
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"log file '{source}': its scenario metadata is not TOML ({exc})") from None
+    kind = table.get("plant", {}).get("kind")
+    if kind != "mecanum":
+        raise ConfigError(f"log file '{source}': records '{metadata.get('scenario', '?')}', plant.kind '{kind}'; "
+                          "replay-log compares a Mecanum robot")
+    return table
+
+
+def _topic(rec: Any, schema: str, preferred: str, what: str) -> str:
+    """The recording's one topic of type ``schema`` (``preferred`` among several)."""
+    found = [t for t in rec.topics_of(schema) if rec.messages[t]]
+    if not found:
+        raise ConfigError(f"log file '{rec.source}': no {what} (no {schema} messages)")
+    if len(found) > 1 and preferred not in found:
+        raise ConfigError(f"log file '{rec.source}': {what} on several topics ({', '.join(found)})")
+    return preferred if preferred in found else found[0]
+
+
+def _wheel_speeds(rec: Any, topic: str) -> tuple[np.ndarray, np.ndarray]:
+    """(stamps ns (K,), speeds (K, 4)) of the JointState messages, one per stamp (a message sent again is
+    one sample), wheels by name."""
+    by_stamp: dict[int, Any] = {}
+    for _, _, msg in rec.messages[topic]:
+        by_stamp[int(msg.header.stamp.sec) * 1_000_000_000 + int(msg.header.stamp.nanosec)] = msg
+    stamps = np.array(sorted(by_stamp), dtype=np.int64)
+    rows = []
+    for ns in stamps:
+        msg = by_stamp[ns]
+        index = {n: i for i, n in enumerate(msg.name)}
+        if any(n not in index for n in WHEEL_JOINTS) or len(msg.velocity) != len(msg.name):
+            raise ConfigError(f"log file '{rec.source}': no wheel speeds ({topic} has no velocities of "
+                              f"{', '.join(WHEEL_JOINTS)}; it has: {', '.join(msg.name) or 'none'})")
+        rows.append([float(msg.velocity[index[n]]) for n in WHEEL_JOINTS])
+    return stamps, np.asarray(rows, np.float64)
+
+
+def _held_inputs(rec: Any, topic: str, stamps: np.ndarray) -> np.ndarray:
+    """(K, 4) the input in effect at each stamp: the first logged in [t_k, t_k+1) (lock-step: at t_k), else the
+    one before it, held (zero before the first)."""
+    times = np.array([lt for lt, _, _ in rec.messages[topic]], dtype=np.int64)
+    u = [list(m.data) for _, _, m in rec.messages[topic]]
+    if any(len(x) != len(WHEELS) for x in u):
+        raise ConfigError(f"log file '{rec.source}': {topic} holds inputs of {len(u[0])} values, not a Mecanum "
+                          f"robot's {len(WHEELS)}")
+    if times[-1] < stamps[0] or times[0] > stamps[-1]:
+        raise ConfigError(f"log file '{rec.source}': its inputs and wheel speeds are logged on different clocks "
+                          "(record a timer-driven controller with use_sim_time:=true, or use --trigger measurement)")
+    u_arr = np.asarray(u, np.float64)
+    j = np.searchsorted(times, stamps, side="left")
+    following = np.append(stamps[1:], np.iinfo(np.int64).max)
+    fresh = (j < len(times)) & (times[np.minimum(j, len(times) - 1)] < following)
+    idx = np.where(fresh, j, j - 1)
+    return np.where((idx >= 0)[:, None], u_arr[np.clip(idx, 0, len(times) - 1)], 0.0)
+
+
+def load_recording(path: str | Path, volts_per_count: float | None = None) -> ExperimentLog:
+    """A ROS 2 recording of a Mecanum robot (``--record``) as the log: wheel speeds ω1..ω4 from the JointState
+    velocities of ``wheel1..wheel4`` at their stamps (t from the first), PWM = the Float64MultiArray input in
+    volts / (supply/254), supply the recorded plant's (else ``volts_per_count``), as ``sim_pwm`` converts a run.
+    A recording of another plant, or without wheel speeds or inputs, is a one-line ConfigError."""
+    from neurotrack.workflows.ros2 import topics
+    from neurotrack.workflows.ros2.recording import read_recording
+
+    rec = read_recording(path, what="log file")
+    src = rec.source
+    table = _recorded_table(rec.metadata, src)
+    if "supply" in table.get("plant", {}):
+        volts_per_count = float(table["plant"]["supply"]) / PWM_RANGE[1]
+    if volts_per_count is None:
+        raise ConfigError(f"log file '{src}': says no supply voltage to turn its inputs into PWM counts")
+    stamps, speeds = _wheel_speeds(rec, _topic(rec, "sensor_msgs/msg/JointState", topics.JOINT_STATES,
+                                               "wheel speeds"))
+    pwm = _held_inputs(rec, _topic(rec, "std_msgs/msg/Float64MultiArray", topics.INPUT, "inputs"), stamps) \
+        / volts_per_count
+    t = (stamps - stamps[0]) * 1e-9
+    if len(t) < 2:
+        raise ConfigError(f"log file '{src}': {len(t)} wheel-speed sample; replay needs at least 2")
+    dt = np.diff(t)
+    if np.ptp(dt) > RECORDED_JITTER * np.median(dt):
+        raise ConfigError(f"log file '{src}': its wheel speeds are not evenly sampled (periods {dt.min():.3g} to "
+                          f"{dt.max():.3g} s)")
+    if not (np.all(np.isfinite(speeds)) and np.all(np.isfinite(pwm))):
+        raise ConfigError(f"log file '{src}': non-finite wheel speeds or inputs")
+    gain = table.get("controller", {}).get("gains", {}).get("Gamma_W", float("nan"))
+    return ExperimentLog(t=t, speeds=speeds, pwm=pwm, gain=float(gain), source=src, recorded=True,
+                         scenario=rec.metadata.get("scenario"))
 
 
 def log_pose(log: ExperimentLog, plant: Any, substeps: int = 50) -> np.ndarray:

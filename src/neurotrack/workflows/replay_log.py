@@ -4,6 +4,9 @@ Runs the scenario (default ``mecanum-tlnac-wheels``), overlays simulated and mea
 PWM over time (``replay_overlay.png``), and tabulates per wheel the RMS difference sim − log and the
 steady-state means of both (``replay_table.csv``; everything, with the pose from the log's forward
 kinematics and the controller replayed on the logged speeds, in ``replay.json``).
+
+The log may be a ROS 2 recording (``--log run.mcap``, ``explog.load_recording``); the simulation then covers
+the recording (``sim.t_final`` = its last sample, unless ``--set sim.t_final=…`` says otherwise).
 """
 
 from __future__ import annotations
@@ -28,11 +31,14 @@ COLUMNS = (("wheel", "wheel"), ("speed_rms_diff", "ω rms sim−log"), ("speed_s
 
 def replay(scenario: str, overrides: list[str], log_path: str | None) -> dict[str, Any]:
     """Run the scenario and compare it with the log; the figures' data and the table as a dict."""
-    log = explog.load_log(log_path)
     sc = load_scenario(scenario, overrides)
     plant = sc.loop.plant
     if plant.kind != "mecanum":
         raise ConfigError(f"plant.kind: replay-log compares a Mecanum robot, not '{plant.kind}'")
+    log = explog.load_log(log_path, volts_per_count=float(plant.supply) / explog.PWM_RANGE[1])
+    if log.recorded:  # the run covers the recording; the user's sim.t_final (later) wins
+        sc = load_scenario(scenario, [("sim.t_final", float(log.t[-1])), *overrides])
+        plant = sc.loop.plant
     res = run_scenario(sc)
     t_steady = res.steady_window[0]
     speeds = np.stack([res[f"w{i}"] for i in explog.WHEELS], axis=1)
@@ -49,7 +55,8 @@ def replay(scenario: str, overrides: list[str], log_path: str | None) -> dict[st
     m = res.metrics()["tracking"]
     pose = {"log_forward_kinematics": explog.pose_rms(ref - pose_log, log.t, t_steady),
             "sim": {n: {"rms": m[n]["rms"], "rms_steady": m[n]["rms_steady"]} for n in ("x", "y", "theta")}}
-    return {"scenario": sc.name, "log": log.source, "log_gain_G": log.gain, "steady_from_s": t_steady,
+    return {"scenario": sc.name, "log": log.source, "log_scenario": log.scenario, "log_gain_G": log.gain,
+            "steady_from_s": t_steady,
             "diverged": res.diverged, "wheels": rows, "pose_rms": pose,
             "log_power_check": explog.shaft_power_check(log, plant, t_steady),
             "_plot": {"t_sim": res.t, "speeds_sim": speeds, "pwm_sim": pwm, "t_log": log.t,

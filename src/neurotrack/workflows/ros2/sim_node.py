@@ -8,6 +8,10 @@ computes (test: tests/workflows/ros2). The first measurement waits until a contr
 publishes; a measurement not answered within ``RESEND_S`` is sent again (same stamp: the controller steps
 once per stamp), which covers a message that a subscription not yet fully matched missed. ``--real-time``
 also keeps simulated time from running ahead of the wall clock.
+
+``--record FILE.mcap`` records what the node publishes (``/clock``, the measurement, resent ones included)
+and the inputs it receives (``recording``), all on the simulated clock: a measurement at its stamp t_k, the
+input that came for period k at t_k (simulated time stands still while the robot waits for it).
 """
 
 from __future__ import annotations
@@ -15,6 +19,7 @@ from __future__ import annotations
 import collections
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -27,6 +32,7 @@ from neurotrack.workflows.ros2 import messages, topics
 from neurotrack.workflows.ros2.message_layout import MessageLayout, message_layout
 from neurotrack.workflows.ros2.parameters import declare_scenario, given_overrides
 from neurotrack.workflows.ros2.plant_sim import PlantSim
+from neurotrack.workflows.ros2.recording import Recorder, check_record_path, scenario_metadata
 from neurotrack.workflows.ros2.session import QOS_DEPTH, executor_for, ros_context, spin_until
 
 RESEND_S = 1.0   # a measurement unanswered this long is published again
@@ -45,7 +51,7 @@ def _wheel_twist(plant: Any) -> Callable[[np.ndarray], np.ndarray] | None:
 class SimNode:
     """The publishers and the input subscription of the simulated robot."""
 
-    def __init__(self, node: Any, sim: PlantSim, layout: MessageLayout) -> None:
+    def __init__(self, node: Any, sim: PlantSim, layout: MessageLayout, recorder: Recorder | None = None) -> None:
         from nav_msgs.msg import Odometry
         from rosgraph_msgs.msg import Clock
         from sensor_msgs.msg import JointState
@@ -58,9 +64,22 @@ class SimNode:
         self.odom = node.create_publisher(Odometry, topics.ODOM, QOS_DEPTH) if layout.odometry else None
         self.joints = node.create_publisher(JointState, topics.JOINT_STATES, QOS_DEPTH) if layout.joints else None
         self.inputs: collections.deque = collections.deque()
-        self.sub = node.create_subscription(Float64MultiArray, topics.INPUT, lambda m: self.inputs.append(m),
-                                            QOS_DEPTH)
+        self.sub = node.create_subscription(Float64MultiArray, topics.INPUT, self._receive, QOS_DEPTH)
         self.ignored = 0
+        self.recorder = recorder
+        if recorder is not None:
+            self.rec = {p: recorder.channel(p.topic_name, kind) for p, kind in
+                        ((self.clock, Clock), (self.odom, Odometry), (self.joints, JointState)) if p is not None}
+            self.rec_in = recorder.channel(self.sub.topic_name, Float64MultiArray)
+
+    def _now_ns(self) -> int:
+        """The simulated clock, in nanoseconds (what the node publishes on ``/clock``)."""
+        return round(self.sim.t * 1e9)
+
+    def _receive(self, msg: Any) -> None:
+        self.inputs.append(msg)
+        if self.recorder is not None:
+            self.rec_in.write(msg, self._now_ns())
 
     def matched(self) -> bool:
         """A controller subscribes to a measurement topic and publishes the input."""
@@ -71,11 +90,16 @@ class SimNode:
         from rosgraph_msgs.msg import Clock
 
         y, t = self.sim.measurement(), self.sim.t
-        self.clock.publish(Clock(clock=messages.to_stamp(t)))
+        sent = [(self.clock, Clock(clock=messages.to_stamp(t)))]
         if self.odom is not None:
-            self.odom.publish(messages.odometry(self.layout, y, t, self.wheel_twist))
+            sent.append((self.odom, messages.odometry(self.layout, y, t, self.wheel_twist)))
         if self.joints is not None:
-            self.joints.publish(messages.joint_state(self.layout, y, t, self.mlayout))
+            sent.append((self.joints, messages.joint_state(self.layout, y, t, self.mlayout)))
+        for pub, msg in sent:
+            pub.publish(msg)
+        if self.recorder is not None:  # after the measurement went out
+            now = self._now_ns()
+            self.recorder.write([self.rec[pub].entry(msg, now) for pub, msg in sent])
 
     def take_input(self) -> np.ndarray | None:
         """The oldest usable input received, or None; malformed ones are dropped with one warning each."""
@@ -104,24 +128,36 @@ def _wait_input(node: SimNode, executor: Any, say: Callable[[str], None]) -> np.
 
 
 def run_sim(scenario: str, overrides: list[Any], duration: float | None = None, domain_id: int | None = None,
-            ros_args: list[str] | None = None, real_time: bool = False,
+            ros_args: list[str] | None = None, real_time: bool = False, record: Path | None = None,
             say: Callable[[str], None] = print) -> Result:
     """Simulate the scenario's robot against a controller over ROS 2 until ``duration`` seconds of simulated
-    time (default: the scenario's ``sim.t_final``); the run as a Result (``mode = "ros2"``)."""
+    time (default: the scenario's ``sim.t_final``); the run as a Result (``mode = "ros2"``). ``record``: an MCAP
+    file of the node's messages, finished whenever the node stops (``extra["recorded"]``: messages written)."""
     from rclpy.node import Node
 
     if duration is not None and not duration > 0:
         raise ConfigError(f"--duration: must be positive, got {duration}")
+    if record is not None:
+        record = check_record_path(record)
     with ros_context(domain_id, ros_args) as context:
         node = Node(topics.SIM_NODE, context=context, automatically_declare_parameters_from_overrides=True)
+        recorder = None
         try:
             extra = [("sim.t_final", float(duration))] if duration is not None else []
             sc = load_scenario(scenario, [*overrides, *given_overrides(node), *extra])
             sim = PlantSim(sc)
             declare_scenario(node, sc.table)
             layout = message_layout(sim.loop.plant.kind, tuple(sim.measurement()))
-            return _run(SimNode(node, sim, layout), executor_for(node), real_time, say)
+            if record is not None:
+                recorder = Recorder(record, scenario_metadata(sc, topics.SIM_NODE))
+            result = _run(SimNode(node, sim, layout, recorder), executor_for(node), real_time, say)
+            if recorder is not None:
+                recorder.close()
+                result.extra["recorded"] = recorder.count
+            return result
         finally:
+            if recorder is not None:
+                recorder.close()
             node.destroy_node()
 
 
