@@ -15,6 +15,7 @@ after each deadline; a call that ends after the next deadline is a missed period
 from __future__ import annotations
 
 import argparse
+import gc
 import os
 import platform
 import time
@@ -48,6 +49,28 @@ def measurements(name: str, overrides: list[str], n: int) -> np.ndarray:
     if bad.any():  # a diverged run: repeat its finite part
         ys = np.resize(ys[~bad], ys.shape)
     return ys
+
+
+class GcPauses:
+    """The garbage collector's pauses while the loop runs (a gen-2 collection of a process that has imported JAX
+    takes tens of ms: the likeliest cause of a late period that the step itself does not explain)."""
+
+    def __init__(self) -> None:
+        self.pauses: list[float] = []
+        self._t0 = 0.0
+
+    def __call__(self, phase: str, info: dict) -> None:
+        if phase == "start":
+            self._t0 = time.perf_counter()
+        else:
+            self.pauses.append(time.perf_counter() - self._t0)
+
+    def __enter__(self) -> GcPauses:
+        gc.callbacks.append(self)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        gc.callbacks.remove(self)
 
 
 def pace(rt, ys: np.ndarray, spin: bool) -> tuple[np.ndarray, np.ndarray, int]:
@@ -89,7 +112,8 @@ def bench(name: str, seconds: float, precision: str, spin: bool) -> dict:
         rt.step(ys[k % len(ys)], k * PERIOD)
     rt.reset()
     try:
-        lat, late, missed = pace(rt, ys, spin)
+        with GcPauses() as pauses:
+            lat, late, missed = pace(rt, ys, spin)
     except DivergedError as e:
         raise SystemExit(f"{name}: {e}") from None
     us = 1e6
@@ -97,15 +121,18 @@ def bench(name: str, seconds: float, precision: str, spin: bool) -> dict:
             "calls": n, "median": np.median(lat) * us, "p99": np.percentile(lat, 99) * us,
             "p999": np.percentile(lat, 99.9) * us, "max": np.max(lat) * us, "missed": missed,
             "late_median": np.median(late) * us, "late_p99": np.percentile(late, 99) * us,
-            "late_p999": np.percentile(late, 99.9) * us}
+            "late_p999": np.percentile(late, 99.9) * us, "gc_count": len(pauses.pauses),
+            "gc_max_ms": max(pauses.pauses, default=0.0) * 1e3}
 
 
 def table(rows: list[dict], args: argparse.Namespace) -> str:
     head = ("| scenario | controller | compile (s) | median (µs) | p99 (µs) | p99.9 (µs) | max (µs) | missed periods |"
-            " wake jitter median / p99 / p99.9 (µs) |\n|---|---|---:|---:|---:|---:|---:|---:|---:|\n")
+            " wake jitter median / p99 / p99.9 (µs) | gc collections (longest ms) |\n"
+            "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|\n")
     body = "".join(f"| {r['scenario']} | {r['controller']} | {r['compile_s']:.2f} | {r['median']:.0f} | "
                    f"{r['p99']:.0f} | {r['p999']:.0f} | {r['max']:.0f} | {r['missed']} / {r['calls']} | "
-                   f"{r['late_median']:.0f} / {r['late_p99']:.0f} / {r['late_p999']:.0f} |\n" for r in rows)
+                   f"{r['late_median']:.0f} / {r['late_p99']:.0f} / {r['late_p999']:.0f} | "
+                   f"{r['gc_count']} ({r['gc_max_ms']:.1f}) |\n" for r in rows)
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")
     note = (f"\n{date.today()}, {platform.processor() or platform.machine()}, {os.cpu_count()} cores, load average "
             f"{load:.1f} at the end; {args.precision}, {args.seconds:g} s at 1 kHz per controller, "

@@ -20,8 +20,6 @@ from neurotrack.runner import run_scenario
 from neurotrack.scenarios import load_scenario
 
 T_FINAL = 2.0
-# wmr-dnn-indirect diverges when sampled at 10 ms (the sampled engine too, at t = 0.07 s): 2 ms
-SAMPLE = {"wmr-dnn-indirect": 0.002}
 SCENARIOS = [pytest.param("wmr-torque-rbf", id="wmr-torque-rbf")] + [
     pytest.param(n, id=n, marks=pytest.mark.slow) for n in
     ("wmr-mlp-computed-torque", "mecanum-tlnac", "mecanum-tlnac-wheels", "wmr-dnn-indirect", "pendulum-rnn-pi")]
@@ -38,7 +36,7 @@ def _bound(a: list[np.ndarray], b: list[np.ndarray]) -> list[float]:
 
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_runtime_loop_reproduces_the_sampled_run(name):
-    ts = SAMPLE.get(name, 0.01)
+    ts = load_scenario(name).loop.sim.sample_time  # the scenario's own period (wmr-dnn-indirect: 2 ms)
     base = ["sim.mode=sampled", f"sim.sample_time={ts}", f"sim.t_final={T_FINAL}"]
     sc = load_scenario(name, [*base, f"sim.record_dt={ts}"])
     engine = run_scenario(sc)

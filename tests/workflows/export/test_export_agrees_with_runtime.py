@@ -18,7 +18,6 @@ import pytest
 from export_agreement import FORMATS, agreement
 
 STEPS = 1000
-OVERRIDES = {"wmr-dnn-indirect": ["sim.sample_time=0.002"]}  # it diverges sampled at 10 ms
 QUANTIZED = {"mecanum-tlnac-wheels": 12.0 / 254.0}  # volts of one PWM count
 SCENARIOS = [pytest.param("pendulum-rnn-pi", id="pendulum-rnn-pi")] + [
     pytest.param(n, id=n, marks=pytest.mark.slow) for n in
@@ -27,7 +26,7 @@ SCENARIOS = [pytest.param("pendulum-rnn-pi", id="pendulum-rnn-pi")] + [
 
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_exports_agree_with_the_float32_runtime(name, tmp_path):
-    err = agreement(name, OVERRIDES.get(name, []), STEPS, tmp_path)
+    err = agreement(name, [], STEPS, tmp_path)
     for fmt in FORMATS:
         state_bound = max(1e-6, 2 * float(np.max(err["float32.state"])))
         assert np.max(err[f"{fmt}.state"]) <= state_bound, (fmt, np.max(err[f"{fmt}.state"]), state_bound)
