@@ -36,8 +36,10 @@ def replay(scenario: str, overrides: list[str], log_path: str | None) -> dict[st
     if plant.kind != "mecanum":
         raise ConfigError(f"plant.kind: replay-log compares a Mecanum robot, not '{plant.kind}'")
     log = explog.load_log(log_path, volts_per_count=float(plant.supply) / explog.PWM_RANGE[1])
-    if log.recorded:  # the run covers the recording; the user's sim.t_final (later) wins
-        sc = load_scenario(scenario, [("sim.t_final", float(log.t[-1])), *overrides])
+    if log.recorded:  # the run covers the recording (whole record_dt), the user's sim.t_final (later) wins
+        record_dt = sc.loop.sim.record_dt
+        t_final = max(1, int(np.floor(log.t[-1] / record_dt + 1e-9))) * record_dt
+        sc = load_scenario(scenario, [("sim.t_final", float(t_final)), *overrides])
         plant = sc.loop.plant
     res = run_scenario(sc)
     t_steady = res.steady_window[0]
