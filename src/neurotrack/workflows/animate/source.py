@@ -33,7 +33,11 @@ def detect_kind(directory: str | Path) -> str:
     """The kind of neurotrack output ``directory`` is (see the table above), or a one-line ConfigError."""
     d = Path(directory)
     if not d.is_dir():
-        raise ConfigError(f"{directory}: not a directory")
+        hint = ""
+        if not d.exists() and "/" not in str(directory) and not d.suffix:  # a scenario's name, maybe
+            hint = (f" (a run's output directory is wanted: neurotrack run {directory} --out DIR writes one, "
+                    "then give DIR)")
+        raise ConfigError(f"{directory}: not a directory{hint}")
     has = {p.name for p in d.iterdir()}
     for kind, markers in (("replay", {"replay.json"}), ("identify", {"identify.json"}),
                           ("sweep", {"sweep.json"}), ("tune", {"best.toml"}), ("tune", {"trials.parquet"}),
