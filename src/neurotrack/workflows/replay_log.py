@@ -6,7 +6,8 @@ steady-state means of both (``replay_table.csv``; everything, with the pose from
 kinematics and the controller replayed on the logged speeds, in ``replay.json``).
 
 The log may be a ROS 2 recording (``--log run.mcap``, ``explog.load_recording``); the simulation then covers
-the recording (``sim.t_final`` = its last sample, unless ``--set sim.t_final=…`` says otherwise).
+the recording (``sim.t_final`` = its last sample, down to a whole ``record_dt``, unless ``--set sim.t_final=…``
+says otherwise).
 """
 
 from __future__ import annotations
