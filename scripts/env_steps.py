@@ -7,8 +7,8 @@ environments (sweep samples of the nominal robot), one call per period from Pyth
 vmapped step inside one ``lax.scan`` of ``--scan`` periods (an agent whose policy runs on the device too). One
 step is one controller period (``sim.sample_time / sim.dt`` RK4 substeps of the closed loop). Compile times are
 apart from the rates; float64 (the scenarios' precision); the batch runs on one XLA device (one core on a CPU),
-with the RK4 stages as a loop (``stage_loop``, as the engine's batches). ``wmr-dnn-indirect*`` run at
-``sim.sample_time=0.001``: at their default 10 ms they diverge in sampled mode (docs/gym.md).
+with the RK4 stages as a loop (``stage_loop``, as the engine's batches). Each scenario at its own sample time
+(``wmr-dnn-indirect*``: 2 ms, docs/gym.md).
 
     python scripts/env_steps.py [--scenarios NAME ...] [--batch 1000] [--seconds 3] [--out runs/env_steps.md]
 """
@@ -25,7 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
-OVERRIDES = {"wmr-dnn-indirect": ["sim.sample_time=0.001"], "wmr-dnn-indirect-paper-gains": ["sim.sample_time=0.001"]}
+OVERRIDES: dict[str, list[str]] = {}  # per scenario, for a run at other settings
 
 
 def single(name: str, seconds: float) -> dict[str, float]:
