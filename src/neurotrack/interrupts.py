@@ -63,8 +63,8 @@ def unsafe_to_raise(frame: FrameType | None) -> bool:
 
 
 def redeliver(delay_s: float = 0.02) -> None:
-    """Send this process SIGINT again after ``delay_s``: the handler runs anew once the import or the
-    callback it landed in has returned (a daemon thread, so a process that ends first is not held)."""
+    """Send this process SIGINT again after ``delay_s``: the handler runs anew, and raises once the import,
+    callback or eval it landed in has returned (a daemon thread, so a process that ends first is not held)."""
     timer = threading.Timer(delay_s, os.kill, (os.getpid(), signal.SIGINT))
     timer.daemon = True
     timer.start()

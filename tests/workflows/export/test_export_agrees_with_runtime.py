@@ -4,11 +4,12 @@ against the simulated plant, for every bundled default scenario's controller.
 Each period all three get the runtime's state and the same measurement, reference sample and time, and u and the
 next state are compared (scaled errors: absolute below 1, relative to the signal's range over the run above it;
 ``export_agreement``). The bound is 1e-6, or twice float32's own error where that is larger: the float64 runtime
-on the same inputs shows where float32 cannot resolve 1e-6 (a computed torque's cancellations: 1e-5 of u on
-wmr-torque-rbf and mecanum-tlnac), and two float32 programs that round differently agree no better than
-each agrees with the exact result. mecanum-tlnac-wheels truncates to whole PWM counts with weights that grow
-to 8e5 (float32 resolves 0.06 of them): at a few periods its counts differ by a count or a few, as float32's
-do from float64's.
+on the same inputs shows where float32 cannot resolve 1e-6 (high gains on small differences of large numbers:
+1e-5 of u on wmr-torque-rbf, where the robust term's δ/ε = 10 N m per rad/s acts on e_c = w − w_c and one float32
+ulp of w ≈ 3.4 rad/s is 2.4e-7 rad/s, and on mecanum-tlnac), and two float32 programs that round differently
+agree no better than each agrees with the exact result. mecanum-tlnac-wheels truncates to whole PWM counts with
+weights that grow to 8e5 (float32 resolves 0.06 of them): at a few periods its counts differ by a count or a
+few, as float32's do from float64's.
 """
 
 from __future__ import annotations
