@@ -59,16 +59,7 @@ class SweepPlan:
         return self.pairs_for(self.values(i))
 
     def pairs_for(self, values: dict[str, Any]) -> list[tuple[str, Any]]:
-        merged: dict[str, Any] = {}
-        for v in self.varies:
-            if v.index is None:
-                merged[v.key] = values[v.column]
-            else:
-                arr = merged.get(v.key)
-                if arr is None:
-                    arr = copy.deepcopy(current_value(self.base, v))
-                set_element(arr, v, values[v.column])
-                merged[v.key] = arr
+        merged = merged_values(self.base, self.varies, values)
         if self.noise_seeds:
             merged[NOISE_KEY] = values[NOISE_KEY]
         return list(merged.items())
@@ -89,6 +80,22 @@ class SweepPlan:
         """The base scenario with ``pairs`` applied after the ``--set`` overrides."""
         m = self.manifest
         return build_scenario(apply_overrides(m.scenario_doc, [*m.overrides, *pairs]), source=m.scenario)
+
+
+def merged_values(base: Scenario, specs: list[VarySpec], values: dict[str, Any]) -> dict[str, Any]:
+    """``values`` (by column) as {key: value}: an element spec's value set into a copy of the base's array, the
+    elements of one key merged into one array (the sweep's samples and the tuner's candidates)."""
+    merged: dict[str, Any] = {}
+    for v in specs:
+        if v.index is None:
+            merged[v.key] = values[v.column]
+        else:
+            arr = merged.get(v.key)
+            if arr is None:
+                arr = copy.deepcopy(current_value(base, v))
+            set_element(arr, v, values[v.column])
+            merged[v.key] = arr
+    return merged
 
 
 def current_value(base: Scenario, v: VarySpec) -> Any:

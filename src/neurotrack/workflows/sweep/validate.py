@@ -31,7 +31,7 @@ from neurotrack.workflows.sweep.spec import VarySpec
 
 def validate_plan(plan: SweepPlan) -> None:
     """Every check above; a one-line ConfigError naming the offending spec."""
-    _check_duplicates(plan.varies)
+    check_duplicates(plan.varies)
     fields = {v.column: _field_or_static(plan.base, v) for v in plan.varies}
     values0 = plan.values(0)
     for v in plan.varies:
@@ -61,15 +61,17 @@ def signature(sc: Scenario) -> Any:
     return program_signature(sc.loop)
 
 
-def _check_duplicates(varies: list[VarySpec]) -> None:
+def check_duplicates(specs: list[VarySpec], option: str = "--vary", verb: str = "varied") -> None:
+    """A one-line ConfigError when a column is given twice, or an element of a key also given as a whole
+    (``option``/``verb``: the tuner's ``--param``, "tuned")."""
     seen: dict[str, VarySpec] = {}
-    whole = {v.key: v for v in varies if v.index is None}
-    for v in varies:
+    whole = {v.key: v for v in specs if v.index is None}
+    for v in specs:
         if v.column in seen:
-            raise ConfigError(f"--vary '{v.text}': '{v.column}' is varied twice (also by '{seen[v.column].text}')")
+            raise ConfigError(f"{option} '{v.text}': '{v.column}' is {verb} twice (also by '{seen[v.column].text}')")
         seen[v.column] = v
         if v.index is not None and v.key in whole:
-            raise ConfigError(f"--vary '{v.text}': '{v.key}' is also varied as a whole by '{whole[v.key].text}'")
+            raise ConfigError(f"{option} '{v.text}': '{v.key}' is also {verb} as a whole by '{whole[v.key].text}'")
 
 
 def _field_or_static(base: Scenario, v: VarySpec) -> dataclasses.Field | None:

@@ -22,7 +22,7 @@ from neurotrack.description import config_key
 from neurotrack.errors import ConfigError
 from neurotrack.scenarios.loader import SECTIONS, Scenario
 from neurotrack.sim.structure import program_signature
-from neurotrack.workflows.sweep.sampling import SweepPlan, current_value, set_element
+from neurotrack.workflows.sweep.sampling import SweepPlan, merged_values
 from neurotrack.workflows.tune.space import ParamSpec
 
 
@@ -53,17 +53,7 @@ class RunBuilder:
 
     def pairs(self, values: dict[str, Any]) -> list[tuple[str, Any]]:
         """A candidate's values (by column) as overrides; array elements merged into the base array."""
-        merged: dict[str, Any] = {}
-        for p in self.params:
-            if p.index is None:
-                merged[p.key] = values[p.column]
-            else:
-                arr = merged.get(p.key)
-                if arr is None:
-                    arr = copy.deepcopy(current_value(self.base, p.vary))
-                set_element(arr, p.vary, values[p.column])
-                merged[p.key] = arr
-        return list(merged.items())
+        return list(merged_values(self.base, [p.vary for p in self.params], values).items())
 
     def candidate(self, values: dict[str, Any]) -> Scenario:
         """The base scenario with a candidate's values, validated by the loader (a ConfigError names the key)."""

@@ -21,7 +21,7 @@ from neurotrack.scenarios.loader import list_scenarios
 from neurotrack.sim.structure import program_signature
 from neurotrack.workflows.sweep.manifest import SweepManifest, table_hash
 from neurotrack.workflows.sweep.sampling import SweepPlan, current_value, set_element
-from neurotrack.workflows.sweep.validate import validate_plan
+from neurotrack.workflows.sweep.validate import check_duplicates, validate_plan
 from neurotrack.workflows.tune.candidates import RunBuilder, leaf_path
 from neurotrack.workflows.tune.objective import Objective
 from neurotrack.workflows.tune.space import ParamSpec, parse_param, parse_robust, relabel_vary
@@ -105,14 +105,8 @@ def values_of(sc: Any, params: list[ParamSpec]) -> dict[str, Any]:
 
 
 def _check_duplicates(params: list[ParamSpec], robust_keys: list[str]) -> None:
-    seen: dict[str, ParamSpec] = {}
-    whole = {p.key: p for p in params if p.index is None}
+    check_duplicates([p.vary for p in params], "--param", "tuned")
     for p in params:
-        if p.column in seen:
-            raise ConfigError(f"--param '{p.text}': '{p.column}' is tuned twice (also by '{seen[p.column].text}')")
-        seen[p.column] = p
-        if p.index is not None and p.key in whole:
-            raise ConfigError(f"--param '{p.text}': '{p.key}' is also tuned as a whole by '{whole[p.key].text}'")
         if p.key in robust_keys:
             raise ConfigError(f"--param '{p.text}': '{p.key}' is also varied by --robust; a key is tuned or "
                               "varied, not both")

@@ -14,6 +14,7 @@ mistake is a one-line ``ConfigError`` quoting the spec. ``--robust`` specs are `
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import re
 from dataclasses import dataclass
@@ -28,13 +29,28 @@ _DIST = re.compile(r"^\s*(?P<name>[A-Za-z_]\w*)\s*\((?P<args>.*)\)\s*$", re.DOTA
 
 @dataclass(frozen=True)
 class ParamSpec:
-    """One tuned value: dotted ``key``, optional array ``index``, search space ``dist(args)``."""
+    """One tuned value: the sweep spec of its key, index and arguments (``int`` read as ``uniform``, the user's
+    text kept), and its search space ``dist``."""
 
-    key: str
-    index: tuple[int, ...] | None
+    vary: VarySpec
     dist: str
-    args: tuple[Any, ...]
-    text: str  # as the user wrote it, for error messages
+
+    @property
+    def key(self) -> str:
+        return self.vary.key
+
+    @property
+    def index(self) -> tuple[int, ...] | None:
+        return self.vary.index
+
+    @property
+    def args(self) -> tuple[Any, ...]:
+        return self.vary.args
+
+    @property
+    def text(self) -> str:
+        """As the user wrote it, for error messages."""
+        return self.vary.text
 
     @property
     def column(self) -> str:
@@ -44,12 +60,6 @@ class ParamSpec:
     @property
     def canonical(self) -> str:
         return f"{self.column}={self.dist}({', '.join(render_value(a) for a in self.args)})"
-
-    @property
-    def vary(self) -> VarySpec:
-        """The same key as a sweep spec (for the sweep's array-element helpers)."""
-        dist = {"int": "uniform"}.get(self.dist, self.dist)
-        return VarySpec(key=self.key, index=self.index, dist=dist, args=self.args, text=self.text)
 
     @property
     def continuous(self) -> bool:
@@ -112,7 +122,7 @@ def parse_param(text: str) -> ParamSpec:
             raise _error(text, "choice takes finite numbers")
         if len(set(map(repr, v.args))) < 2:
             raise _error(text, "choice needs at least two different values (one value: --set)")
-    return ParamSpec(key=v.key, index=v.index, dist=name, args=v.args, text=text)
+    return ParamSpec(vary=dataclasses.replace(v, text=text), dist=name)
 
 
 def parse_robust(text: str) -> VarySpec:
