@@ -12,9 +12,14 @@ law of every registered controller is in one of them.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
+from neurotrack.controllers.base import with_law_factors
 from neurotrack.metrics import lyapunov_metrics
+from neurotrack.sim.closed_loop import ClosedLoop
+from neurotrack.sim.simulate import simulate
 
 MUTANTS = {"flipped": -1.0, "frozen": 0.0}
 CORRECT = "correct"
@@ -34,3 +39,13 @@ def lyapunov_holds(rec: dict[str, np.ndarray], rel: float = 1e-2) -> bool:
 def factors(quantity: str, mutant: str) -> dict[str, float]:
     """The law factors of a mutant of ``quantity`` (``correct``: none)."""
     return {} if mutant == CORRECT else {quantity: MUTANTS[mutant]}
+
+
+def mutant_records(quantity: str, plant: Any, controller: Any, reference: Any, sim: Any
+                   ) -> dict[tuple[str, str], dict[str, np.ndarray]]:
+    """{(quantity, mutant): records} of the correct law and each mutant of ``quantity`` on one closed loop."""
+    def run(mutant: str) -> dict[str, np.ndarray]:
+        ctrl = with_law_factors(controller, factors(quantity, mutant))
+        return simulate(ClosedLoop(plant=plant, controller=ctrl, reference=reference, sim=sim)).records
+
+    return {(quantity, m): run(m) for m in (CORRECT, *MUTANTS)}

@@ -8,13 +8,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from mutation import CORRECT, MUTANTS, factors, lyapunov_holds
+from mutation import CORRECT, MUTANTS, lyapunov_holds, mutant_records
 
-from neurotrack.controllers.base import with_law_factors
 from neurotrack.description import param, system
 from neurotrack.plants.double_pendulum import DoublePendulum
 from neurotrack.scenarios.loader import build_scenario
-from neurotrack.sim import ClosedLoop, simulate
 
 LAW_MUTATIONS = (("dnn-identifier", "Wf"), ("dnn-identifier", "wg"), ("dnn-identifier", "W"))
 LAM = 5.0
@@ -55,10 +53,7 @@ def mutation_runs():
         loop = _scenario(form).loop
         plant = loop.plant if form == "affine" else NetworkPendulum(q0=np.array([0.3, -0.2]))
         for quantity in quantities:
-            for mutant in (CORRECT, *MUTANTS):
-                ctrl = with_law_factors(loop.controller, factors(quantity, mutant))
-                runs[quantity, mutant] = simulate(ClosedLoop(plant=plant, controller=ctrl, reference=loop.reference,
-                                                             sim=loop.sim)).records
+            runs.update(mutant_records(quantity, plant, loop.controller, loop.reference, loop.sim))
     return runs
 
 

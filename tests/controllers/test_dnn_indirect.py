@@ -6,9 +6,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from mutation import CORRECT, MUTANTS, factors, lyapunov_holds
+from mutation import CORRECT, MUTANTS, lyapunov_holds, mutant_records
 
-from neurotrack.controllers.base import with_law_factors
 from neurotrack.description import param, system
 from neurotrack.errors import ConfigError
 from neurotrack.kinematic.unicycle import pose_rate
@@ -17,7 +16,6 @@ from neurotrack.networks.dynamic import features, sigmoid_biased
 from neurotrack.plants.diffdrive import DiffDrive, generalized_force
 from neurotrack.runner import run_scenario
 from neurotrack.scenarios.loader import load_scenario
-from neurotrack.sim import ClosedLoop, simulate
 
 
 @pytest.fixture(scope="module")
@@ -100,10 +98,7 @@ def mutation_runs():
                                                                  ("mass", "inertia", "half_axle", "wheel_radius")})
     runs = {}
     for quantity in ("Wf", "wg"):
-        for mutant in (CORRECT, *MUTANTS):
-            ctrl = with_law_factors(loop.controller, factors(quantity, mutant))
-            runs[quantity, mutant] = simulate(ClosedLoop(plant=plant, controller=ctrl, reference=loop.reference,
-                                                         sim=loop.sim)).records
+        runs.update(mutant_records(quantity, plant, loop.controller, loop.reference, loop.sim))
     return runs
 
 

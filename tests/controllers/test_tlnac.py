@@ -4,9 +4,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from mutation import CORRECT, MUTANTS, factors, lyapunov_holds
+from mutation import CORRECT, MUTANTS, lyapunov_holds, mutant_records
 
-from neurotrack.controllers.base import with_law_factors
 from neurotrack.controllers.tlnac import TLNAC, alpha, desired_pose, nn_input, tanh_forward
 from neurotrack.description import build, param, system
 from neurotrack.plants.mecanum import Mecanum
@@ -136,10 +135,7 @@ def mutation_runs():
                              "robust": {"Kx": 0.0, "Ky": 0.0, "Kz": 0.0, "ZB": 0.0},
                              "network": {"n_hidden": L_HIDDEN, "learn_V": True, "V0": V0.tolist(), "W0": W0.tolist()},
                              "lyapunov": {"ideal_W": W_star.tolist(), "ideal_V": V_plant.tolist()}}, "controller")
-        for mutant in (CORRECT, *MUTANTS):
-            loop = ClosedLoop(plant=plant, controller=with_law_factors(ctrl, factors(quantity, mutant)),
-                              reference=ref, sim=sim)
-            runs[quantity, mutant] = simulate(loop).records
+        runs.update(mutant_records(quantity, plant, ctrl, ref, sim))
     return runs
 
 

@@ -5,9 +5,8 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
-from mutation import CORRECT, MUTANTS, factors, lyapunov_holds
+from mutation import CORRECT, MUTANTS, lyapunov_holds, mutant_records
 
-from neurotrack.controllers.base import with_law_factors
 from neurotrack.controllers.tlnac import tanh_forward
 from neurotrack.controllers.tlnac_wheels import TLNACWheels, desired_wheel_rates
 from neurotrack.description import build, param, system
@@ -19,7 +18,7 @@ from neurotrack.references.base import RefView
 from neurotrack.references.paths import Circle
 from neurotrack.runner import run_scenario
 from neurotrack.scenarios import load_scenario
-from neurotrack.sim import ClosedLoop, SimSettings, simulate
+from neurotrack.sim import SimSettings
 from neurotrack.workflows.explog import load_log, replay_controller
 
 DESIRED = np.array([5.840, 10.915, 10.915, 5.840])
@@ -163,10 +162,7 @@ def mutation_runs():
                          "order": "output-first"},
             "lyapunov": {"mass": 1.0, "ideal_W": W_star.tolist(), "ideal_V": V_plant.tolist()}},
             "controller").with_model(model)
-        for mutant in (CORRECT, *MUTANTS):
-            loop = ClosedLoop(plant=plant, controller=with_law_factors(ctrl, factors(quantity, mutant)),
-                              reference=path, sim=sim)
-            runs[quantity, mutant] = simulate(loop).records
+        runs.update(mutant_records(quantity, plant, ctrl, path, sim))
     return runs
 
 
