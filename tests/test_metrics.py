@@ -120,3 +120,10 @@ def test_lyapunov_edge_cases():
     assert lyapunov_metrics(np.zeros(4))["rise_fraction"] == 0.0
     assert all(np.isnan(v) for v in lyapunov_metrics(np.array([])).values())
     assert np.isnan(lyapunov_metrics(np.array([1.0, np.nan, 0.5]))["max"])   # a NaN is not hidden
+
+
+def test_tail_count_is_the_worst_share_rounded_up_and_never_empty():
+    from neurotrack.metrics import tail_count
+
+    assert [tail_count(n, 0.95) for n in (1, 19, 20, 21, 40, 41)] == [1, 1, 1, 2, 2, 3]
+    assert tail_count(16, 0.90) == 2 and tail_count(10, 0.5) == 5 and tail_count(3, 0.99) == 1

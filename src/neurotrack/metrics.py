@@ -25,6 +25,8 @@ period ΔV_k, the quantity a sampled-data argument bounds::
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 TRACKING_KEYS = ("rms", "max_abs", "iae", "final_abs", "rms_steady", "max_abs_steady")
@@ -74,3 +76,9 @@ def lyapunov_metrics(V: np.ndarray) -> dict[str, float]:
     return {"initial": float(V[0]), "final": float(V[-1]), "max": top,
             "rise": float(np.sum(np.maximum(steps, 0.0))), "max_rise": max_rise,
             "rise_fraction": max_rise / top if top > 0 else (0.0 if max_rise == 0 else float("inf"))}
+
+
+def tail_count(n: int, level: float) -> int:
+    """How many of ``n`` values a CVaR at ``level`` averages: the worst ⌈(1 − level)·n⌉, at least one (the
+    rounding keeps 1 − 0.95 = 0.05000000000000004 from counting one value more)."""
+    return max(1, math.ceil(round((1.0 - level) * n, 9)))

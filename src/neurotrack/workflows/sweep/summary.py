@@ -19,6 +19,7 @@ import numpy as np
 import pandas as pd
 from rich.table import Table
 
+from neurotrack.metrics import tail_count
 from neurotrack.result_set import DIVERGED, T_DIVERGED
 from neurotrack.workflows.sweep.rows import SAMPLE, steady_columns
 
@@ -30,7 +31,7 @@ def column_stats(values: np.ndarray) -> dict[str, float]:
     n = len(v)
     if n == 0:
         return {k: math.nan for k in STATS} | {"n": 0}
-    tail = v[-max(1, math.ceil(0.05 * n)):]
+    tail = v[-tail_count(n, 0.95):]
     return {"mean": float(v.mean()), "std": float(v.std(ddof=1)) if n > 1 else 0.0,
             "p5": float(np.percentile(v, 5)), "p50": float(np.percentile(v, 50)),
             "p95": float(np.percentile(v, 95)), "worst": float(v[-1]), "cvar95": float(tail.mean()), "n": n}

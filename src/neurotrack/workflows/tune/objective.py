@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from neurotrack.errors import ConfigError
-from neurotrack.metrics import TRACKING_KEYS
+from neurotrack.metrics import TRACKING_KEYS, tail_count
 from neurotrack.result_set import DIVERGED, POSITION
 
 EFFORT_KEYS = ("rms", "max_abs")
@@ -94,11 +94,6 @@ def parse_risk(risk: str) -> tuple[str, float | None]:
     if m is None or not 0 < int(m.group("level")) < 100:
         raise ConfigError(f"--risk {risk!r}: expected mean, max or cvarNN (NN in 1..99, e.g. cvar90)")
     return "cvar", int(m.group("level")) / 100
-
-
-def tail_count(n: int, level: float) -> int:
-    """How many of ``n`` scores a CVaR at ``level`` averages: ⌈(1 − level)·n⌉, at least one."""
-    return max(1, math.ceil(round((1.0 - level) * n, 9)))
 
 
 def reduce(scores: list[float] | np.ndarray, risk: str) -> float:
