@@ -3,8 +3,10 @@
 
 Each measurement is a fresh process with ``NEUROTRACK_CACHE_DIR`` pointing at a new, empty directory (and no
 ``XLA_FLAGS``): *cold* is the first process (everything compiled, the executables stored), *warm* the next
-ones (the executables loaded from that directory). The table gives the whole process's wall time and the
-compile time the run reports (tracing, lowering and compiling, or loading, the run's program). ``--phases``
+ones (the executables loaded from that directory: the command line's program store, and, with
+``NEUROTRACK_NO_STORE=1``, JAX's cache alone). The table gives the whole process's wall time, the same less the
+run itself, and the compile time the run reports ("program": the store's key and load, or JAX's tracing,
+lowering and compiling or loading). ``--phases``
 adds, per scenario, where one more warm process spends its time (imports, building the scenario, JAX's
 tracing, lowering and backend compile or cache load, the run, the rest). ``--batch N ...`` measures the
 compile time of ``N`` perturbed runs of ``--batch-scenario`` as one batch (no cache).
@@ -44,7 +46,7 @@ t2 = time.perf_counter()
 spans = {}
 jax.monitoring.register_event_duration_secs_listener(
     lambda event, secs, **kw: spans.__setitem__(event, spans.get(event, 0.0) + secs))
-configure()
+configure(store_programs=True)  # as the command line does (NEUROTRACK_NO_STORE=1 turns it off)
 jax.config.update("jax_enable_x64", True)
 sc = load_scenario(sys.argv[1], [])
 t3 = time.perf_counter()
@@ -58,7 +60,8 @@ print(json.dumps({"jax import": t1 - t0, "neurotrack import": t2 - t1, "build": 
                   "trace": spans.get(ev + "jaxpr_trace_duration", 0.0),
                   "lower": spans.get(ev + "jaxpr_to_mlir_module_duration", 0.0),
                   "compile/load": spans.get(ev + "backend_compile_duration", 0.0),
-                  "run": res.wall_time_s, "run_scenario": t4 - t3, "metrics+print": t5 - t4, "total": t5 - t0}))
+                  "program": res.compile_time_s, "run": res.wall_time_s, "run_scenario": t4 - t3,
+                  "metrics+print": t5 - t4, "total": t5 - t0}))
 """
 
 BATCH = r"""
@@ -77,14 +80,17 @@ print(json.dumps({"compile": res[0].compile_time_s, "run": res[0].wall_time_s * 
 """
 
 
-def _env(cache: Path | None) -> dict[str, str]:
-    """This environment less XLA_FLAGS, with the cache in ``cache`` (or none)."""
-    env = {k: v for k, v in os.environ.items() if k not in ("XLA_FLAGS", "NEUROTRACK_NO_CACHE", "NEUROTRACK_CACHE_DIR")}
+def _env(cache: Path | None, store: bool = True) -> dict[str, str]:
+    """This environment less XLA_FLAGS, with the cache in ``cache`` (or none), the program store on or off."""
+    drop = ("XLA_FLAGS", "NEUROTRACK_NO_CACHE", "NEUROTRACK_CACHE_DIR", "NEUROTRACK_NO_STORE")
+    env = {k: v for k, v in os.environ.items() if k not in drop}
     env["COLUMNS"] = "200"  # the metrics line on one line
     if cache is None:
         env["NEUROTRACK_NO_CACHE"] = "1"
     else:
         env["NEUROTRACK_CACHE_DIR"] = str(cache)
+    if not store:
+        env["NEUROTRACK_NO_STORE"] = "1"
     return env
 
 
@@ -94,10 +100,11 @@ def _cli() -> list[str]:
     return [str(script)] if script.exists() else [sys.executable, "-m", "neurotrack.cli"]
 
 
-def run_once(name: str, cache: Path) -> dict[str, float]:
+def run_once(name: str, cache: Path, store: bool = True) -> dict[str, float]:
     """One ``neurotrack run NAME --no-plots`` process: its wall time and the compile/run times it prints."""
     t0 = time.perf_counter()
-    done = subprocess.run([*_cli(), "run", name, "--no-plots"], capture_output=True, text=True, env=_env(cache))
+    done = subprocess.run([*_cli(), "run", name, "--no-plots"], capture_output=True, text=True,
+                          env=_env(cache, store))
     wall = time.perf_counter() - t0
     found = TIMES.search(done.stdout)
     if done.returncode not in (0, 3) or found is None:
@@ -105,10 +112,10 @@ def run_once(name: str, cache: Path) -> dict[str, float]:
     return {"wall": wall, "compile": float(found[1]), "run": float(found[2])}
 
 
-def phases(name: str, cache: Path) -> dict[str, float]:
+def phases(name: str, cache: Path, store: bool = True) -> dict[str, float]:
     """Where a warm process spends its time (the Python equivalent of ``neurotrack run NAME``)."""
-    done = subprocess.run([sys.executable, "-c", PHASES, name], capture_output=True, text=True, env=_env(cache),
-                          check=True)
+    done = subprocess.run([sys.executable, "-c", PHASES, name], capture_output=True, text=True,
+                          env=_env(cache, store), check=True)
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
@@ -122,12 +129,15 @@ def batch_compile(name: str, n: int, t_final: float | None = None) -> dict[str, 
 
 
 def measure(name: str, warm: int) -> dict[str, dict[str, float]]:
-    """Cold (empty cache) and best-of-``warm`` warm runs of one scenario in a fresh cache directory."""
+    """Cold (empty cache) and best-of-``warm`` warm runs of one scenario in a fresh cache directory, with the
+    program store (as the command line runs) and without it (JAX's cache alone, filled by the cold run too)."""
     cache = Path(tempfile.mkdtemp(prefix="neurotrack-startup-"))
     try:
         cold = run_once(name, cache)
         warms = [run_once(name, cache) for _ in range(warm)]
-        return {"cold": cold, "warm": min(warms, key=lambda r: r["wall"])}
+        plain = [run_once(name, cache, store=False) for _ in range(warm)]
+        return {"cold": cold, "warm": min(warms, key=lambda r: r["wall"]),
+                "no store": min(plain, key=lambda r: r["wall"])}
     finally:
         shutil.rmtree(cache, ignore_errors=True)
 
@@ -144,18 +154,19 @@ def measure_phases(name: str) -> dict[str, float]:
 
 def startup_table(rows: dict[str, dict[str, dict[str, float]]]) -> list[str]:
     """Cold and warm start-up per scenario, as Markdown."""
-    lines = ["| scenario | cold wall (s) | cold compile (s) | warm wall (s) | warm compile (s) | run (s) |",
-             "|---|---:|---:|---:|---:|---:|"]
+    lines = ["| scenario | cold wall (s) | cold compile (s) | warm wall (s) | warm program (s) | warm wall less the "
+             "run (s) | run (s) | warm wall, no store (s) | its program (s) |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for name, r in rows.items():
-        c, w = r["cold"], r["warm"]
-        lines.append(f"| {name} | {c['wall']:.1f} | {c['compile']:.2f} | {w['wall']:.1f} | {w['compile']:.2f} | "
-                     f"{w['run']:.2f} |")
+        c, w, p = r["cold"], r["warm"], r["no store"]
+        lines.append(f"| {name} | {c['wall']:.1f} | {c['compile']:.2f} | {w['wall']:.2f} | {w['compile']:.2f} | "
+                     f"{w['wall'] - w['run']:.2f} | {w['run']:.2f} | {p['wall']:.2f} | {p['compile']:.2f} |")
     return lines
 
 
 def phase_table(rows: dict[str, dict[str, float]]) -> list[str]:
     """A warm process's phases per scenario, as Markdown."""
-    cols = ["jax import", "neurotrack import", "build", "trace", "lower", "compile/load", "run", "total"]
+    cols = ["jax import", "neurotrack import", "build", "trace", "lower", "compile/load", "program", "run", "total"]
     lines = ["| scenario (warm, s) | " + " | ".join(cols) + " |", "|---|" + "---:|" * len(cols)]
     for name, p in rows.items():
         lines.append(f"| {name} | " + " | ".join(f"{p[c]:.2f}" for c in cols) + " |")

@@ -10,7 +10,9 @@ The core API every workflow (compare, sweep, identify, replay, bench) is built o
 
 Importing it changes nothing global: the XLA host settings are applied by ``configure()``, which the
 engine calls before JAX starts (call it yourself first if your program starts JAX before running
-neurotrack), and each run chooses its own precision (``sim.precision``).
+neurotrack), and each run chooses its own precision (``sim.precision``). ``configure(store_programs=True)``
+turns on the program store the command line uses (``neurotrack.sim.program_store``: a warm run found without
+tracing it).
 """
 
 import importlib

@@ -120,6 +120,37 @@ def main() -> None:
     sys.exit(130 if interrupts.pending() else code)
 
 
+def entry() -> None:
+    """The ``neurotrack`` console script: ``main()`` with the program store on (a warm run loads its compiled
+    program without tracing it, see ``neurotrack.sim.program_store``), ending the process once its output is
+    flushed, its threads joined and its exit handlers run, without the interpreter's teardown (0.2-0.3 s of
+    freeing JAX's backend and every module, for nothing: the process is ending)."""
+    import atexit
+    import contextlib
+    import logging
+    import os
+    import threading
+
+    from neurotrack.host import configure
+
+    configure(store_programs=True)
+    try:
+        main()
+        code: int | str | None = 0
+    except SystemExit as exc:
+        code = exc.code
+    if isinstance(code, str):  # sys.exit's convention: a message, exit 1
+        print(code, file=sys.stderr)
+        code = 1
+    threading._shutdown()  # what the interpreter's exit does first: join non-daemon threads, executors
+    atexit._run_exitfuncs()
+    logging.shutdown()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(OSError, ValueError):  # a closed pipe (`| head`): nothing more can be said
+            stream.flush()
+    os._exit(code or 0)
+
+
 def _interrupted(signum: int, frame: object) -> None:
     """Say so once, then unwind: output directories remove what they had not finished (exit 130)."""
     from neurotrack import interrupts
@@ -135,4 +166,4 @@ def _interrupted(signum: int, frame: object) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    entry()

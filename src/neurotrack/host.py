@@ -19,6 +19,9 @@
   other code or settings is never used; nothing is evicted (well under 1 MB a program), and the
   directory can be deleted at any time, e.g. when JAX warns that it cannot read an entry (one torn by a
   process killed while writing it).
+* the program store (``neurotrack.sim.program_store``, ``programs/`` in the same directory), which finds a run's
+  executable without tracing it: on for the command line, opt-in for a program
+  (``configure(store_programs=True)``), off with the cache.
 
 The first two are XLA flags, read once when JAX starts its CPU backend: ``configure()`` sets them if JAX
 has not started yet, and otherwise warns once, in one line, that they could not be applied (runs stay
@@ -38,8 +41,11 @@ SMALL_LOOP_FLAG = "--xla_backend_extra_options=xla_cpu_small_while_loop_byte_thr
 DEVICES_FLAG = "--xla_force_host_platform_device_count"
 CACHE_DIR_ENV = "NEUROTRACK_CACHE_DIR"
 NO_CACHE_ENV = "NEUROTRACK_NO_CACHE"
+NO_STORE_ENV = "NEUROTRACK_NO_STORE"
 
 _configured = False
+_store_programs = False
+_own_cache = False
 
 
 def wanted_flags(environ: Mapping[str, str] = os.environ) -> list[str]:
@@ -53,9 +59,14 @@ def wanted_flags(environ: Mapping[str, str] = os.environ) -> list[str]:
     return flags
 
 
+def _set(environ: Mapping[str, str], name: str) -> bool:
+    """Whether a switch variable is on (anything but unset, empty, 0, false, no)."""
+    return environ.get(name, "").strip().lower() not in ("", "0", "false", "no")
+
+
 def cache_dir(environ: Mapping[str, str] = os.environ) -> Path | None:
     """Where compiled programs are kept, or None when ``NEUROTRACK_NO_CACHE`` turns the cache off."""
-    if environ.get(NO_CACHE_ENV, "").strip().lower() not in ("", "0", "false", "no"):
+    if _set(environ, NO_CACHE_ENV):
         return None
     if environ.get(CACHE_DIR_ENV):
         return Path(environ[CACHE_DIR_ENV]).expanduser()
@@ -78,13 +89,14 @@ def _apply_flags() -> None:
     os.environ["XLA_FLAGS"] = " ".join([os.environ.get("XLA_FLAGS", ""), *flags]).strip()
 
 
-def _apply_cache() -> None:
-    """JAX's persistent compilation cache in ``cache_dir()``, keeping every program (see the module doc)."""
+def _apply_cache() -> bool:
+    """JAX's persistent compilation cache in ``cache_dir()``, keeping every program (see the module doc);
+    whether it is ours (and so the program store may use the directory)."""
     import jax
 
     path = cache_dir()
     if path is None or jax.config.jax_compilation_cache_dir is not None:
-        return
+        return False
     try:
         path.mkdir(parents=True, exist_ok=True)
         if not os.access(path, os.W_OK | os.X_OK):
@@ -92,17 +104,34 @@ def _apply_cache() -> None:
     except OSError as exc:
         warnings.warn(f"neurotrack: no compilation cache, cannot use {path} ({exc}); set {CACHE_DIR_ENV} "
                       f"or {NO_CACHE_ENV}=1", RuntimeWarning, stacklevel=3)
-        return
+        return False
     jax.config.update("jax_compilation_cache_dir", str(path))
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
     jax.config.update("jax_persistent_cache_min_entry_size_bytes", -1)
+    return True
 
 
-def configure() -> None:
-    """Apply the host settings once per process (idempotent; cheap to call before every run)."""
-    global _configured
+def program_dir(environ: Mapping[str, str] = os.environ) -> Path | None:
+    """Where the program store keeps executables, or None when the cache is off."""
+    path = cache_dir(environ)
+    return None if path is None else path / "programs"
+
+
+def stores_programs(environ: Mapping[str, str] = os.environ) -> bool:
+    """Whether runs go through the program store: ``configure(store_programs=True)``, not turned off by
+    ``NEUROTRACK_NO_STORE``, and the compilation cache on, in our directory (a cache the user configured, or
+    none, means no store)."""
+    return _store_programs and _own_cache and not _set(environ, NO_STORE_ENV) and program_dir(environ) is not None
+
+
+def configure(store_programs: bool | None = None) -> None:
+    """Apply the host settings once per process (idempotent; cheap to call before every run).
+    ``store_programs``: turn the program store on or off (see the module doc); None leaves it as it is."""
+    global _configured, _store_programs, _own_cache
+    if store_programs is not None:
+        _store_programs = store_programs
     if _configured:
         return
     _configured = True
     _apply_flags()
-    _apply_cache()
+    _own_cache = _apply_cache()

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from neurotrack.controllers.base import Controller, ideal_weight_term, norm
 from neurotrack.controllers.kanayama_outer import KanayamaOuterLoop
@@ -79,7 +80,7 @@ class MLPComputedTorque(KanayamaOuterLoop, Controller):
                                  ("V0", "network.V0", (self.n_in, self.n_hidden)),
                                  ("ideal_W", "lyapunov.ideal_W", (self.n_hidden, 2)),
                                  ("ideal_V", "lyapunov.ideal_V", (self.n_in, self.n_hidden))):
-            value = jnp.asarray(getattr(self, name))
+            value = np.asarray(getattr(self, name))  # numpy: a shape check dispatches no JAX program
             if value.size and value.shape != shape:
                 raise ConfigError(f"{where}.{key}: expected shape {shape[0]}x{shape[1]}, got "
                                   f"{'x'.join(map(str, value.shape))}")

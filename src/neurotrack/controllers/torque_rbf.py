@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from neurotrack.controllers.base import Controller, ideal_weight_term, norm, unit_direction, weighted_sq
 from neurotrack.description import option, param, system
@@ -93,13 +94,14 @@ class TorqueRBF(LeakageFields, Controller):
         n = self.n_nodes
         if n < 1:
             raise ConfigError(f"{where}.network.n_nodes: must be >= 1, got {n}")
-        c, lam = jnp.asarray(self.centres), jnp.asarray(self.widths)
+        # numpy: checking a table is no work for JAX (each eager jnp call dispatches a compiled program)
+        c, lam = np.asarray(self.centres), np.asarray(self.widths)
         if c.size and c.shape != (n, 2):
             raise ConfigError(f"{where}.network.centres: expected {n}x2 (n_nodes rows), got "
                               f"{'x'.join(map(str, c.shape))}")
-        if lam.size and (lam.shape != (n,) or not bool(jnp.all(lam > 0))):
+        if lam.size and (lam.shape != (n,) or not bool(np.all(lam > 0))):
             raise ConfigError(f"{where}.network.widths: expected {n} positive widths, got {lam.tolist()}")
-        W = jnp.asarray(self.ideal_W)
+        W = np.asarray(self.ideal_W)
         if W.size and W.size != 2 * n:
             raise ConfigError(f"{where}.lyapunov.ideal_W: expected {n}x2 weights, got {W.size} numbers")
 

@@ -17,6 +17,7 @@ import math
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from neurotrack._ops.sincos import cos_sin
 from neurotrack.description import param, system
@@ -50,8 +51,8 @@ class VelocityProfile(Reference):
     pose0: Array = param((0.0, 0.0, 0.0), shape=(3,), doc="initial reference pose (x, y, θ)")
 
     def validate(self, where: str) -> None:
-        seg = jnp.asarray(self.segments)
-        if seg.shape[0] == 0 or bool(jnp.any(seg[:, 0] <= 0)):
+        seg = np.asarray(self.segments)  # numpy: a check dispatches no JAX program
+        if seg.shape[0] == 0 or bool(np.any(seg[:, 0] <= 0)):
             raise ConfigError(f"{where}.segments: needs at least one row and every duration > 0")
 
     def velocity(self, t: Array) -> Array:

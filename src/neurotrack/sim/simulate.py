@@ -19,8 +19,9 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from neurotrack.host import configure
+from neurotrack.host import configure, stores_programs
 from neurotrack.interrupts import held_interrupts, raise_if_pending
+from neurotrack.sim import program_store
 from neurotrack.sim.closed_loop import ClosedLoop, State
 from neurotrack.sim.integrate import rk4_step
 
@@ -190,7 +191,8 @@ def to_precision(tree: Any, precision: str) -> Any:
 
 
 def compiled(fn: Any, *args: Any, precision: str = "float64", wrap: Any = jax.jit) -> tuple[Any, float]:
-    """AOT-compile ``wrap(fn)`` for ``args`` once per structure/shape: (executable, compile seconds).
+    """AOT-compile ``wrap(fn)`` for ``args`` once per structure/shape: (executable, compile seconds). With the
+    program store on (``neurotrack.host``), a single-device program is loaded from it without tracing.
 
     A float32 program is traced with 64-bit types off, so every constant and intermediate is 32-bit, and a
     float64 one with them on, whatever the interpreter's default (``jax_enable_x64``).
@@ -201,7 +203,9 @@ def compiled(fn: Any, *args: Any, precision: str = "float64", wrap: Any = jax.ji
         return _COMPILED[key], 0.0
     t0 = time.perf_counter()
     with held_interrupts(), jax.enable_x64(precision == "float64"):  # Ctrl-C waits for the compile to end
-        exe = wrap(fn).lower(*args).compile()
+        exe = program_store.compile_stored(fn, args, precision) if wrap is jax.jit and stores_programs() else None
+        if exe is None:
+            exe = wrap(fn).lower(*args).compile()
     raise_if_pending()
     _COMPILED[key] = exe
     return exe, time.perf_counter() - t0
@@ -239,22 +243,22 @@ def _initial(loop: ClosedLoop) -> State:
     return loop.initial_state()
 
 
+def _initial_stacked(loops: ClosedLoop) -> State:
+    return jax.vmap(_initial)(loops)
+
+
 def _initial_float64(fn: Any, loops: ClosedLoop) -> State:
-    """The initial state(s) in float64, whatever the run's precision and the interpreter's default."""
-    configure()
+    """The initial state(s) in float64, whatever the run's precision and the interpreter's default: ``fn``
+    compiled once per structure, as the run is (through the program store when it is on)."""
+    exe, _ = compiled(fn, loops, precision="float64")
     with jax.enable_x64(True):
-        return fn(loops)
-
-
-# built once: a fresh jit(vmap(...)) per batch would retrace and recompile every call (≈ 0.5 s each)
-_initial_one = jax.jit(_initial)
-_initial_batch = jax.jit(jax.vmap(_initial))
+        return exe(loops)
 
 
 def simulate(loop: ClosedLoop) -> RawRun:
     """One run, compiled once per loop structure. The initial state (seeded random weights too) is
     made in float64 whatever the run's precision, so a float32 run starts where the float64 one does."""
-    return _timed(run_loop, loop, _initial_float64(_initial_one, loop))
+    return _timed(run_loop, loop, _initial_float64(_initial, loop))
 
 
 def _batched_run(loops: ClosedLoop, s0: State) -> dict[str, Any]:
@@ -315,6 +319,6 @@ def batch_layout(n: int) -> tuple[int, ...]:
 def simulate_batch(loops: list[ClosedLoop] | ClosedLoop) -> RawRun:
     """N runs as one vmapped program, split over the CPU cores; ``loops`` is a list or a stacked description."""
     stacked = stack(loops) if isinstance(loops, list) else loops
-    s0 = _initial_float64(_initial_batch, stacked)
+    s0 = _initial_float64(_initial_stacked, stacked)
     n = np.shape(jax.tree_util.tree_leaves(s0)[0])[0]
     return _timed(_batched_run, stacked, s0, layout=batch_layout(n))
