@@ -34,6 +34,8 @@ TIMES = re.compile(r"compile ([0-9.]+) s · run ([0-9.]+) s")
 PHASES = r"""
 import contextlib, io, json, sys, time
 t0 = time.perf_counter()
+from neurotrack.host import import_jax
+import_jax()  # as the command line does
 import jax
 import jax.monitoring
 t1 = time.perf_counter()

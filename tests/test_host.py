@@ -97,3 +97,27 @@ def test_a_cache_the_user_configured_is_left_alone(tmp_path):
                               NEUROTRACK_CACHE_DIR=str(tmp_path / "ours")))
     assert done.stdout.strip() == str(tmp_path / "mine")
     assert not (tmp_path / "ours").exists()
+
+
+class _Dist:
+    def __init__(self, folder_name: str | None):
+        if folder_name is not None:
+            self._normalized_name = folder_name
+
+
+def test_jax_rocm_scan_sees_only_possible_plugins_and_everyone_else_sees_all():
+    from neurotrack.host import _ROCM_SCAN, _quick_distributions
+
+    dists = [_Dist("numpy"), _Dist("jax_rocm7_plugin"), _Dist(None), _Dist("ros_rclpy")]
+    quick = _quick_distributions(lambda **kw: list(dists))
+    assert list(quick()) == dists  # any caller but JAX's scan: untouched
+    scope: dict = {"__name__": _ROCM_SCAN, "quick": quick}
+    exec("seen = list(quick())", scope)
+    assert scope["seen"] == [dists[1], dists[2]]  # the plugin's folder, and one without a folder name
+
+
+def test_import_jax_restores_importlib_metadata(tmp_path):
+    code = ("import importlib.metadata as md; real = md.distributions; from neurotrack.host import import_jax; "
+            "import_jax(); import sys, jax; print(md.distributions is real, 'jax' in sys.modules)")
+    done = _python(code, _env(NEUROTRACK_CACHE_DIR=str(tmp_path / "cache")))
+    assert done.stdout.split() == ["True", "True"]

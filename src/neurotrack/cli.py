@@ -101,9 +101,10 @@ def main() -> None:
     signal.signal(signal.SIGINT, _interrupted)  # first: a Ctrl-C from here on is one line and exit 130
     code: int | str | None = 0
     try:
-        import jax
+        from neurotrack.host import configure, import_jax
 
-        from neurotrack.host import configure
+        import_jax()
+        import jax
 
         configure()
         jax.config.update("jax_enable_x64", True)
@@ -123,16 +124,17 @@ def main() -> None:
 def entry() -> None:
     """The ``neurotrack`` console script: ``main()`` with the program store on (a warm run loads its compiled
     program without tracing it, see ``neurotrack.sim.program_store``), ending the process once its output is
-    flushed, its threads joined and its exit handlers run, without the interpreter's teardown (0.2-0.3 s of
-    freeing JAX's backend and every module, for nothing: the process is ending)."""
+    flushed, its threads joined and its exit handlers run, without the interpreter's teardown (freeing JAX's
+    backend and every module, a noticeable part of a warm run, for nothing: the process is ending)."""
     import atexit
     import contextlib
     import logging
     import os
     import threading
 
-    from neurotrack.host import configure
+    from neurotrack.host import configure, import_jax
 
+    import_jax()  # before configure(), which imports JAX
     configure(store_programs=True)
     try:
         main()

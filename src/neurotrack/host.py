@@ -33,9 +33,11 @@ run traces in its own precision (``sim.precision``), so importing or running neu
 from __future__ import annotations
 
 import os
+import sys
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Iterable, Mapping
 from pathlib import Path
+from typing import Any
 
 SMALL_LOOP_FLAG = "--xla_backend_extra_options=xla_cpu_small_while_loop_byte_threshold=100000000"
 DEVICES_FLAG = "--xla_force_host_platform_device_count"
@@ -122,6 +124,38 @@ def stores_programs(environ: Mapping[str, str] = os.environ) -> bool:
     ``NEUROTRACK_NO_STORE``, and the compilation cache on, in our directory (a cache the user configured, or
     none, means no store)."""
     return _store_programs and _own_cache and not _set(environ, NO_STORE_ENV) and program_dir(environ) is not None
+
+
+_ROCM_SCAN = "jax._src.numpy.array_constructors"  # where JAX 0.10 looks for a ROCm plugin at import
+
+
+def _quick_distributions(real: Callable[..., Iterable[Any]]) -> Callable[..., Iterable[Any]]:
+    """``importlib.metadata.distributions`` as it is, except for JAX's ROCm scan, which is shown only the
+    distributions whose (folder) name can be a ``jax-rocm*-plugin``; one without a folder name it still reads."""
+    def distributions(**kwargs: Any) -> Iterable[Any]:
+        found = real(**kwargs)
+        if sys._getframe(1).f_globals.get("__name__") != _ROCM_SCAN:
+            return found
+        return (d for d in found if (getattr(d, "_normalized_name", None) or "jax_rocm").startswith("jax_rocm"))
+
+    return distributions
+
+
+def import_jax() -> None:
+    """Import JAX, without its import-time parse of every installed distribution's metadata in search of a
+    ROCm plugin (jax-ml/jax#37879; a full install has hundreds; docs/benchmarks.md): during the import that
+    one loop sees only the distributions whose name can be such a plugin, so it finds the same ones. The
+    command line calls it before anything else."""
+    if "jax" in sys.modules:
+        return
+    import importlib.metadata
+
+    real = importlib.metadata.distributions
+    importlib.metadata.distributions = _quick_distributions(real)
+    try:
+        import jax  # noqa: F401
+    finally:
+        importlib.metadata.distributions = real
 
 
 def configure(store_programs: bool | None = None) -> None:

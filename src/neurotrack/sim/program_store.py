@@ -2,7 +2,7 @@
 and lowering too, not only XLA's compile.
 
 JAX's persistent cache (``neurotrack.host``) finds an executable by its lowered program, so a warm process
-still traces and lowers the run (0.3-1.0 s a scenario) to learn that it has it. This store finds it by what
+still traces and lowers the run to learn that it has it. This store finds it by what
 determines that program instead:
 
 * the function run (its module and name, and a ``functools.partial``'s bound arguments);
