@@ -21,7 +21,9 @@
   process killed while writing it).
 * the program store (``neurotrack.sim.program_store``, ``programs/`` in the same directory), which finds a run's
   executable without tracing it: on for the command line, opt-in for a program
-  (``configure(store_programs=True)``), off with the cache.
+  (``configure(store_programs=True)``), off with the cache or with ``NEUROTRACK_NO_STORE=1``.
+
+``import_jax()`` is how the command line imports JAX, before any of this (see its doc).
 
 The first two are XLA flags, read once when JAX starts its CPU backend: ``configure()`` sets them if JAX
 has not started yet, and otherwise warns once, in one line, that they could not be applied (runs stay
