@@ -4,6 +4,7 @@ tracing; a torn entry is compiled again; and the command line uses it."""
 
 from __future__ import annotations
 
+import functools
 import importlib
 import os
 import subprocess
@@ -61,6 +62,7 @@ def test_what_cannot_be_keyed_is_not_stored():
     assert program_store.program_key(simulate.run_loop, (Local(),), "float64") is None
     args, precision = _args([])
     assert program_store.program_key(lambda *a: a, args, precision) is None
+    assert program_store.program_key(functools.partial(simulate.run_loop, stage_loop=True), args, precision) is None
     with pytest.raises(program_store._UnkeyableError):
         program_store._plain(object())  # an option that is not plain data
 
@@ -95,6 +97,11 @@ def test_a_stored_program_is_the_compiled_one_and_loads_without_tracing(tmp_path
         compiled = program_store.compile_stored(simulate.run_loop, args, precision)
         assert len(list((tmp_path / "programs").glob("*.program"))) == 1
         traces = _trace_count()
+
+        def no_compile(*_):
+            raise AssertionError("the stored program was compiled again")
+
+        monkeypatch.setattr(program_store, "_compiled_here", no_compile)
         loaded = program_store.compile_stored(simulate.run_loop, args, precision)
         assert traces[0] == 0, "the stored program was traced again"
         assert loaded is not compiled

@@ -5,7 +5,7 @@ JAX's persistent cache (``neurotrack.host``) finds an executable by its lowered 
 still traces and lowers the run to learn that it has it. This store finds it by what
 determines that program instead:
 
-* the function run (its module and name, and a ``functools.partial``'s bound arguments);
+* the function run (its module and name: a module-level function, as the engine compiles);
 * the arguments' structure: every node's class and static options (the descriptions' ``option`` fields),
   every leaf's shape, dtype and weak type. Parameter *values* are arguments, not part of the program: a
   changed gain or mass finds the same entry;
@@ -50,7 +50,7 @@ import numpy as np
 from neurotrack.host import program_dir
 
 FORMAT = 1
-_PLAIN = (type(None), bool, int, float, complex, str, bytes)
+_PLAIN = (type(None), bool, int, float, str)
 _BY_VERSION = ("builtins", "jax", "jaxlib", "numpy")
 
 
@@ -74,8 +74,6 @@ def _plain(value: Any) -> str:
         return _class_name(value)
     if isinstance(value, tuple | list):
         return f"{type(value).__name__}({', '.join(_plain(v) for v in value)})"
-    if isinstance(value, frozenset):
-        return f"frozenset({', '.join(sorted(_plain(v) for v in value))})"
     raise _UnkeyableError(f"static value of type {type(value).__name__}")
 
 
@@ -90,16 +88,11 @@ def _structure(treedef: Any, classes: set[type]) -> str:
 
 
 def _function(fn: Any) -> str:
-    if isinstance(fn, functools.partial):
-        keywords = ", ".join(f"{k}={_plain(v)}" for k, v in sorted(fn.keywords.items()))
-        return f"partial({_function(fn.func)}, {', '.join(_plain(a) for a in fn.args)}; {keywords})"
-    if "<locals>" in fn.__qualname__ or "<lambda>" in fn.__qualname__:
-        raise _UnkeyableError(f"function {fn.__qualname__}")
-    return f"{fn.__module__}.{fn.__qualname__}"
-
-
-def _module_of(fn: Any) -> str:
-    return _module_of(fn.func) if isinstance(fn, functools.partial) else fn.__module__
+    """``module.qualname`` of a module-level function (a lambda, a closure or a partial is not keyed)."""
+    qualname = getattr(fn, "__qualname__", None)
+    if qualname is None or "<" in qualname:
+        raise _UnkeyableError(f"function {fn!r}")
+    return f"{fn.__module__}.{qualname}"
 
 
 @functools.cache
@@ -172,7 +165,7 @@ def program_key(fn: Any, args: tuple, precision: str) -> str | None:
     except (_UnkeyableError, TypeError):
         return None
     parts += [f"{a.dtype}{list(a.shape)}{'~' if a.weak_type else ''}" for a in avals]
-    modules = {cls.__module__ for cls in classes} | {_module_of(fn)}
+    modules = {cls.__module__ for cls in classes} | {fn.__module__}
     parts += [code_fingerprint(modules), _environment()]
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()
 
