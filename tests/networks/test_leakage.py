@@ -76,20 +76,26 @@ def _norms(res, t):
 
 @pytest.mark.slow
 def test_the_papers_laws_drift_over_600_s(long_runs):
-    """No leakage: ‖Ŵ‖ and ‖V̂‖ keep growing (measured: ‖V̂‖ 21 at 30 s, 35 at 120 s, 670 at 600 s)."""
+    """No leakage: ‖Ŵ‖ and ‖V̂‖ drift far from their early values, in bursts (measured: ‖V̂‖ 21 at 30 s, 35 at
+    120 s, ≈ 445 at 200 s, 505 at 600 s). When a burst comes, and how large it is, moves with the last bits of
+    the arithmetic (an engine that rounds differently once had a second burst at ≈ 450 s, to 671), so the end is
+    compared with the start, not two late instants with each other."""
     res = long_runs["none"]
-    W_half, V_half = _norms(res, 300.0)
+    W_early, V_early = _norms(res, 60.0)
     W_end, V_end = _norms(res, 600.0)
-    assert V_end > 1.2 * V_half > 1.2 * _norms(res, 60.0)[1] and W_end > 1.1 * W_half
+    assert V_end > 10 * V_early and W_end > 5 * W_early
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("mode", ["sigma", "e-mod", "projection"])
 def test_leakage_keeps_the_weights_bounded_and_the_tracking(long_runs, mode):
+    """Over the second 300 s the weights stay within 10 % of where they were (measured: σ and projection
+    < 1 %; e-modification, whose leak scales with the tiny error, wanders by 2 % or 8 % depending on how the
+    arithmetic rounds), against 10-20x growth without leakage."""
     res = long_runs[mode]
     W_half, V_half = _norms(res, 300.0)
     W_end, V_end = _norms(res, 600.0)
-    assert abs(W_end - W_half) < 0.05 * W_half and abs(V_end - V_half) < 0.05 * V_half
+    assert abs(W_end - W_half) < 0.1 * W_half and abs(V_end - V_half) < 0.1 * V_half
     assert V_end < 0.1 * _norms(long_runs["none"], 600.0)[1]
     tr = res.metrics()["tracking"]
     assert max(tr["x"]["rms_steady"], tr["y"]["rms_steady"]) < 2e-3     # a 1 m circle held within 2 mm

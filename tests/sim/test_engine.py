@@ -162,3 +162,67 @@ def test_a_padded_batch_returns_each_run_as_run_alone():
     assert np.max(np.abs(raw.records["tau_r"][-1] - raw.records["tau_r"][-2])) > 1e-4
     finals = raw.final["plant"]
     assert min(np.max(np.abs(finals[i] - finals[j])) for i in range(n) for j in range(i)) > 1e-6
+
+
+@register("plant", "test-forced")
+@system
+class Forced(Plant):
+    """ẋ = −x + cos t + u, x(0) = 1: x(t) = (cos t + sin t)/2 + e^{−t}/2."""
+
+    state_names = ("x",)
+    input_names = ("u",)
+    tracked_names = ("x",)
+
+    def initial_state(self):
+        return jnp.ones(1)
+
+    def dynamics(self, x, u, t):
+        return -x + jnp.cos(t) + u
+
+    def tracking_errors(self, x, ref):
+        return {"x": -x[0]}
+
+
+def _forced(t):
+    return 0.5 * (np.cos(t) + np.sin(t)) + 0.5 * np.exp(-t)
+
+
+def test_a_continuous_run_is_rk4_recorded_at_every_instant_up_to_the_last():
+    """The derivative carried from step to step is the one at the step's own state and time, and the last
+    record (the chunk whose steps are dropped) is at t_final: RK4's 1e-12 error, not a step's O(dt)."""
+    loop = ClosedLoop(plant=Forced(), controller=Zero(), reference=Line(),
+                      sim=SimSettings(t_final=2.0, dt=1e-2, record_dt=0.05))
+    raw = simulate(loop)
+    t = raw.records["t"]
+    assert len(t) == 41 and t[-1] == pytest.approx(2.0, abs=1e-12)
+    np.testing.assert_allclose(raw.records["x"], _forced(t), rtol=0, atol=1e-9)
+    np.testing.assert_allclose(raw.final["plant"], [_forced(2.0)], rtol=0, atol=1e-9)
+    assert raw.records["x"][-1] == raw.final["plant"][0] and not raw.diverged
+
+
+def _calls(jaxpr, name: str) -> int:
+    """Calls of the nested jit ``name`` in a jaxpr, its loops and jits included (not inside the calls)."""
+    count = 0
+    for eqn in jaxpr.eqns:
+        if eqn.primitive.name in ("jit", "pjit") and eqn.params["name"] == name:
+            count += 1
+            continue
+        for p in eqn.params.values():
+            for sub in (p if isinstance(p, tuple | list) else (p,)):
+                inner = getattr(sub, "jaxpr", sub)
+                if hasattr(inner, "eqns"):
+                    count += _calls(inner, name)
+    return count
+
+
+@pytest.mark.parametrize("stage_loop", [False, True])
+def test_the_continuous_program_holds_the_derivative_once_per_rk4_stage_and_one_record(stage_loop):
+    """Once before the scan, then in the step only: stages 2-4 (one loop, unrolled when lowered or not) and the
+    next step's k1; no recorded first step nor last record outside the loop (before: 5 and 2). The program's
+    size is what XLA compiles and what a warm start waits for while it is loaded."""
+    simulate_mod = importlib.import_module("neurotrack.sim.simulate")
+    loop = load_scenario("wmr-mlp-computed-torque", SHORT).loop
+    with jax.enable_x64(True):
+        jaxpr = jax.make_jaxpr(lambda lp: simulate_mod.run_loop(lp, stage_loop=stage_loop))(loop).jaxpr
+    assert _calls(jaxpr, "_derivative") == 3
+    assert _calls(jaxpr, "_record") == 1

@@ -26,6 +26,7 @@ from neurotrack.sim.closed_loop import ClosedLoop, State
 from neurotrack.sim.integrate import rk4_step
 
 Array = jax.Array
+Derivative = tuple[State, Array, dict[str, Array]]  # (ṡ, u, signals) at a state
 
 
 def _finite(tree: Any) -> Array:
@@ -47,22 +48,24 @@ def _record(loop: ClosedLoop, s: State, t: Array, u: Array, signals: dict[str, A
     return loop.record(s, t, u, signals, sdot)
 
 
-# Nested jits, each traced and lowered once for all its calls with the same types: the loop's derivative (k1,
-# the RK4 stages, the last record), a record (every step's, the last) and a step (``_step_shared``: the
-# recorded first step of a record chunk, the loop over the rest). XLA inlines them, so the program compiled
-# is the one the calls traced one by one gave (bit-identical runs, checked for every bundled scenario), and a
-# scenario traces and lowers 2-4x faster, which is what a warm start (the persistent compilation cache
-# saves compiling, not tracing) spends most of its time on after importing JAX.
+# Nested jits, each traced and lowered once for all its calls with the same types: the loop's derivative (the
+# first, the RK4 stages), a record, a continuous step and a sampled period (the recorded first of a record
+# chunk, the loop over the rest). XLA inlines them, so the program compiled is the one the calls traced one by
+# one give, and a scenario traces and lowers 2-4x faster, which is what a warm start without the program
+# store (the persistent compilation cache saves compiling, not tracing) spends most of its time on.
 _derivative_shared = jax.jit(_derivative)
 _record_shared = jax.jit(_record)
 
 
-def _continuous_step(loop: ClosedLoop, s: State, t: Array, stage_loop: bool) -> tuple[State, dict[str, Array]]:
+def _continuous_step(loop: ClosedLoop, s: State, d: Derivative, k: Array, stage_loop: bool
+                     ) -> tuple[State, Derivative]:
+    """One RK4 step from step ``k``, handed ``d`` = (ṡ, u, signals) at (s, k·dt); returns the next state and
+    its ``d``. The step's last evaluation of the derivative is the next step's first (its k1), so the program
+    holds the loop's derivative once per RK4 stage, not once more for a recorded first step."""
     dt = loop.sim.dt
-    k1, u, signals = _derivative_shared(loop, s, t)
-    rec = _record_shared(loop, s, t, u, signals, k1)
-    s_next = rk4_step(lambda x, tt: _derivative_shared(loop, x, tt)[0], s, t, dt, k1=k1, stage_loop=stage_loop)
-    return s_next, rec
+    s_next = rk4_step(lambda x, tt: _derivative_shared(loop, x, tt)[0], s, k * dt, dt, k1=d[0],
+                      stage_loop=stage_loop)
+    return s_next, _derivative_shared(loop, s_next, (k + 1) * dt)
 
 
 def period_keys(loop: ClosedLoop, k: Array) -> tuple[Array, Array]:
@@ -103,14 +106,8 @@ def _sampled_step(loop: ClosedLoop, s: State, k: Array, stage_loop: bool) -> tup
     return {"plant": moved["plant"], "ctrl": ctrl, "ref": moved["ref"], "hold": u}, rec
 
 
-def _step(loop: ClosedLoop, s: State, k: Array, stage_loop: bool) -> tuple[State, dict[str, Array]]:
-    """Advance one engine step (one dt, or one controller period), from step index ``k``."""
-    if loop.sim.mode == "sampled":
-        return _sampled_step(loop, s, k, stage_loop)
-    return _continuous_step(loop, s, k * loop.sim.dt, stage_loop)
-
-
-_step_shared = jax.jit(_step, static_argnums=3)  # see _derivative_shared
+_step_shared = jax.jit(_sampled_step, static_argnums=3)  # see _derivative_shared
+_continuous_step_shared = jax.jit(_continuous_step, static_argnums=4)
 
 
 def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False, cut_every: int | None = None,
@@ -128,30 +125,39 @@ def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False
     # strongly typed from the start, as the scan would make its carry after a first trace (the chunk traced once)
     s0 = jax.tree_util.tree_map(lambda x: jnp.asarray(x, dtype=jnp.result_type(x)), s0)
 
-    def chunk(carry: tuple, j: Array) -> tuple[tuple, dict[str, Array]]:
-        s, bad, j_bad = carry
-        if cut_every:
-            cut = (j % cut_every == 0) & (j > 0)
-            s = jax.tree_util.tree_map(lambda a: jnp.where(cut, jax.lax.stop_gradient(a), a), s)
-        k0 = j * m
-        s1, rec = _step_shared(loop, s, k0, stage_loop)
-        s1 = jax.lax.fori_loop(1, m, lambda i, x: _step_shared(loop, x, k0 + i, stage_loop)[0], s1)
-        now_bad = diverged(loop, s1)
-        newly = now_bad & ~bad
-        s_keep = jax.tree_util.tree_map(lambda a, b: jnp.where(bad | now_bad, a, b), s, s1)
-        return (s_keep, bad | now_bad, jnp.where(newly, j, j_bad)), rec
+    n = sim.n_records
+    continuous = sim.mode != "sampled"
+    # continuous: the derivative at the state, carried from step to step (see _continuous_step), and one chunk
+    # more, whose steps are dropped, for the last record: the program holds one record and one first derivative
+    d0 = _derivative_shared(loop, s0, jnp.zeros((), jnp.int32) * sim.dt) if continuous else ()
 
-    init = (s0, jnp.asarray(False), jnp.asarray(sim.n_records, dtype=jnp.int32))
+    def chunk(carry: tuple, j: Array) -> tuple[tuple, dict[str, Array]]:
+        s, d, bad, j_bad = carry
+        if cut_every:
+            cut = (j % cut_every == 0) & (j > 0) & (j < n)
+            s, d = jax.tree_util.tree_map(lambda a: jnp.where(cut, jax.lax.stop_gradient(a), a), (s, d))
+        k0 = j * m
+        if continuous:
+            rec = _record_shared(loop, s, k0 * sim.dt, d[1], d[2], d[0])
+            s1, d1 = jax.lax.fori_loop(0, m, lambda i, x: _continuous_step_shared(loop, *x, k0 + i, stage_loop),
+                                       (s, d))
+        else:
+            s1, rec = _step_shared(loop, s, k0, stage_loop)
+            s1, d1 = jax.lax.fori_loop(1, m, lambda i, x: _step_shared(loop, x, k0 + i, stage_loop)[0], s1), d
+        now_bad = diverged(loop, s1) & (j < n)
+        newly = now_bad & ~bad
+        stay = bad | now_bad | (j == n)
+        keep = jax.tree_util.tree_map(lambda a, b: jnp.where(stay, a, b), (s, d), (s1, d1))
+        return (*keep, bad | now_bad, jnp.where(newly, j, j_bad)), rec
+
+    init = (s0, d0, jnp.asarray(False), jnp.asarray(n, dtype=jnp.int32))
     body = jax.checkpoint(chunk) if remat else chunk
-    (s_end, bad, j_bad), recs = jax.lax.scan(body, init, jnp.arange(sim.n_records, dtype=jnp.int32))
-    t_end = jnp.asarray(float(sim.n_records * m * h))  # weakly typed, as a step's time: one derivative trace
-    if sim.mode == "sampled":
+    (s_end, _, bad, j_bad), recs = jax.lax.scan(body, init, jnp.arange(n + continuous, dtype=jnp.int32))
+    if not continuous:  # the last record: measured without noise
+        t_end = jnp.asarray(float(n * m * h))  # weakly typed, as a period's time
         u, _, signals, _ = loop.control(s_end, t_end)
         last = _record_shared(loop, s_end, t_end, u, signals)
-    else:
-        sdot, u, signals = _derivative_shared(loop, s_end, t_end)
-        last = _record_shared(loop, s_end, t_end, u, signals, sdot)
-    recs = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a, b[None]]), recs, last)
+        recs = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a, b[None]]), recs, last)
     return {"records": recs, "final": s_end, "diverged": bad, "diverged_record": j_bad}
 
 
