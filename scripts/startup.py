@@ -34,21 +34,23 @@ TIMES = re.compile(r"compile ([0-9.]+) s · run ([0-9.]+) s")
 PHASES = r"""
 import contextlib, io, json, sys, time
 t0 = time.perf_counter()
-from neurotrack.host import import_jax
+from neurotrack.host import configure, import_jax, stores_programs
 import_jax()  # as the command line does
 import jax
 import jax.monitoring
+configure(store_programs=True)  # as the command line does (NEUROTRACK_NO_STORE=1 turns it off)
+if stores_programs():  # and loads ahead what the last such process used
+    from neurotrack.stored_programs import load_ahead
+    load_ahead("startup.py phases\0" + sys.argv[1])
 t1 = time.perf_counter()
 import neurotrack.cli  # noqa: F401  (the modules `neurotrack run` loads)
 from neurotrack.commands._console import print_run
-from neurotrack.host import configure
 from neurotrack.runner import run_scenario
 from neurotrack.scenarios import load_scenario
 t2 = time.perf_counter()
 spans = {}
 jax.monitoring.register_event_duration_secs_listener(
     lambda event, secs, **kw: spans.__setitem__(event, spans.get(event, 0.0) + secs))
-configure(store_programs=True)  # as the command line does (NEUROTRACK_NO_STORE=1 turns it off)
 jax.config.update("jax_enable_x64", True)
 sc = load_scenario(sys.argv[1], [])
 t3 = time.perf_counter()

@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import gc
+import signal
 import subprocess
 import sys
 import textwrap
 
-from neurotrack import interrupts
+import pytest
+
+from neurotrack import cli, interrupts
 
 
 def test_an_ordinary_frame_is_safe():
@@ -76,3 +79,28 @@ def test_ctrl_c_inside_an_import_leaves_the_module_whole(tmp_path):
     res = _run(tmp_path, "import slow_module", "sys.modules['slow_module'].TOTAL")
     assert (res.returncode, res.stderr.strip(), res.stdout.strip()) == (130, "interrupted",
                                                                          f"raised after {sum(range(10**6))}")
+
+
+def test_an_error_an_extension_makes_of_the_ctrl_c_still_exits_130(monkeypatch, capsys):
+    """pybind11 turns a KeyboardInterrupt raised while it converts arguments (rclpy's take_message) into
+    ``RuntimeError: Unable to convert call argument``: after a Ctrl-C that is the interrupt, not a crash."""
+    def interrupted_in_an_extension():
+        interrupts.mark()  # what the handler did before raising
+        raise RuntimeError("Unable to convert call argument '0' to Python object")
+
+    def failing():
+        raise RuntimeError("a real error")
+
+    before = signal.getsignal(signal.SIGINT)
+    try:
+        monkeypatch.setattr(interrupts, "_pending", False)
+        monkeypatch.setattr(cli, "app", interrupted_in_an_extension)
+        with pytest.raises(SystemExit) as done:
+            cli.main()
+        assert done.value.code == 130
+        monkeypatch.setattr(interrupts, "_pending", False)
+        monkeypatch.setattr(cli, "app", failing)
+        with pytest.raises(RuntimeError, match="a real error"):  # without a Ctrl-C an error is an error
+            cli.main()
+    finally:
+        signal.signal(signal.SIGINT, before)

@@ -12,7 +12,8 @@ SRC = Path(neurotrack.__file__).parent
 
 # lowest first; a module may import from its own layer or below
 LAYERS = [
-    ("numerics", ("_ops", "_autoload", "errors", "textsplit", "host", "interrupts", "description", "registry")),
+    ("numerics", ("_ops", "_autoload", "errors", "textsplit", "host", "stored_programs", "interrupts", "description",
+                  "registry")),
     ("models", ("references", "kinematic", "networks", "plants", "controllers")),
     ("engine", ("sim",)),
     ("scenarios", ("scenarios",)),

@@ -116,6 +116,10 @@ def main() -> None:
         code = exc.exit_code
     except KeyboardInterrupt:
         code = 130
+    except Exception:
+        if not interrupts.pending():
+            raise
+        code = 130  # the Ctrl-C raised in an extension's call back into Python, which made it its own error
     finally:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # the work is done or undone: a late Ctrl-C changes nothing
     sys.exit(130 if interrupts.pending() else code)
@@ -123,19 +127,24 @@ def main() -> None:
 
 def entry() -> None:
     """The ``neurotrack`` console script: ``main()`` with the program store on (a warm run loads its compiled
-    program without tracing it, see ``neurotrack.sim.program_store``), ending the process once its output is
-    flushed, its threads joined and its exit handlers run, without the interpreter's teardown (freeing JAX's
-    backend and every module, a noticeable part of a warm run, for nothing: the process is ending)."""
+    programs without tracing them, ahead on a thread, see ``neurotrack.sim.program_store``), ending the
+    process once its output is flushed, its threads joined and its exit handlers run, without the
+    interpreter's teardown (freeing JAX's backend and every module, a noticeable part of a warm run, for
+    nothing: the process is ending)."""
     import atexit
     import contextlib
     import logging
     import os
     import threading
 
-    from neurotrack.host import configure, import_jax
+    from neurotrack.host import configure, import_jax, stores_programs
 
     import_jax()  # before configure(), which imports JAX
     configure(store_programs=True)
+    if stores_programs():  # XLA loads the last such run's programs while this one imports and builds
+        from neurotrack.stored_programs import load_ahead
+
+        load_ahead("\0".join([os.getcwd(), *sys.argv[1:]]))
     try:
         main()
         code: int | str | None = 0

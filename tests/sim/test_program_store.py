@@ -1,6 +1,7 @@
 """The program store: its key covers the program (structure, options, shapes, precision, code) and not the
 parameter values; what it cannot key is not stored; a loaded program is the compiled one, found without
-tracing; a torn entry is compiled again; and the command line uses it."""
+tracing, also when loaded ahead on a thread; a torn entry is compiled again; what JAX's cache had is compiled
+again to be stored; and the command line uses it."""
 
 from __future__ import annotations
 
@@ -16,6 +17,7 @@ import jax
 import numpy as np
 import pytest
 
+from neurotrack import stored_programs
 from neurotrack.scenarios import load_scenario
 from neurotrack.sim import program_store
 
@@ -141,17 +143,85 @@ def test_the_command_line_finds_a_warm_run_without_tracing_it(tmp_path):
     drop_timing = [line for line in cold.stdout.splitlines() if "compile" not in line]
     assert drop_timing == [line for line in warm.stdout.splitlines() if "compile" not in line]
     assert len(list((tmp_path / "programs").glob("*.program"))) == 2  # the run and its initial state
+    recent = list((tmp_path / "programs" / "recent").iterdir())  # what the next such process loads ahead
+    assert len(recent) == 1
+    assert sorted(recent[0].read_text().split()) == sorted(p.stem for p in (tmp_path / "programs").glob("*.program"))
 
 
-def test_a_program_that_jax_loaded_from_its_cache_is_not_stored(tmp_path):
-    """XLA cannot serialize an executable it loaded (loading that fails): the store keeps only fresh ones."""
-    env = {**os.environ, "NEUROTRACK_CACHE_DIR": str(tmp_path)}
+def test_a_program_that_jax_cache_has_is_compiled_again_stored_and_then_loaded(tmp_path):
+    """XLA cannot write again what it loaded (that entry would not run): the store compiles what it lacks
+    without JAX's cache, even when JAX's cache has it (here from a library run), and stores that."""
+    env = {**os.environ, "NEUROTRACK_CACHE_DIR": str(tmp_path), "JAX_LOG_COMPILES": "1"}
     env.pop("XLA_FLAGS", None)
     code = ("import sys, neurotrack as nt; nt.configure(store_programs=sys.argv[1] == 'store'); "
             f"r = nt.run_scenario({NAME!r}, {[*SHORT, 'sim.t_final=0.3']!r}); print(repr(float(r['x'][-1])))")
-    runs = [subprocess.run([sys.executable, "-c", code, mode], capture_output=True, text=True, env=env, timeout=300)
-            for mode in ("library", "store", "store")]
-    for done in runs:
-        assert done.returncode == 0, done.stderr
+    runs = []
+    for mode in ("library", "store", "store"):
+        runs.append(subprocess.run([sys.executable, "-c", code, mode], capture_output=True, text=True, env=env,
+                                   timeout=300))
+        assert runs[-1].returncode == 0, runs[-1].stderr
+        if mode == "library":
+            assert not (tmp_path / "programs").exists()
     assert len({done.stdout for done in runs}) == 1
-    assert not list((tmp_path / "programs").glob("*.program"))  # JAX's cache had it: loaded, not stored
+    assert "Persistent compilation cache hit" not in runs[1].stderr  # compiled by XLA, not loaded from JAX's
+    assert len(list((tmp_path / "programs").glob("*.program"))) == 2  # the run and its initial state
+    assert "Finished tracing" not in runs[2].stderr  # loaded from the store
+
+
+def _fresh_recent(monkeypatch) -> None:
+    """A process's load-ahead state, as the command line's start leaves it."""
+    monkeypatch.setattr(stored_programs, "_ahead", {})
+    monkeypatch.setattr(stored_programs, "_recent", {"path": None, "keys": [], "used": []})
+
+
+def test_a_program_loaded_ahead_is_the_stored_one_used_for_its_key_only(tmp_path, monkeypatch):
+    monkeypatch.setenv("NEUROTRACK_CACHE_DIR", str(tmp_path))
+    args, precision = _args(["sim.t_final=0.35"])  # a program no other test compiles
+    key = program_store.program_key(simulate.run_loop, args, precision)
+    _fresh_recent(monkeypatch)
+    stored_programs.load_ahead("cwd\0run x")  # a first process: nothing to load ahead, the keys it uses kept
+    assert not stored_programs._ahead
+    with jax.enable_x64(True):
+        compiled = program_store.compile_stored(simulate.run_loop, args, precision)
+    recent = list((tmp_path / "programs" / "recent").iterdir())
+    assert len(recent) == 1 and recent[0].read_text().split() == [key]
+
+    _fresh_recent(monkeypatch)  # the next process of the same invocation
+    stored_programs.load_ahead("cwd\0run x")
+    slot = stored_programs._ahead[key]
+    assert slot.done.wait(60) and slot.value is not None  # loaded by the thread
+
+    def not_here(*_):
+        raise AssertionError("loaded again, not taken from the thread")
+
+    monkeypatch.setattr(stored_programs, "_loaded_executable", not_here)
+    monkeypatch.setattr(stored_programs, "_write_whole", not_here)  # the same keys: the list is not rewritten
+    monkeypatch.setattr(program_store, "_compiled_here", not_here)
+    with jax.enable_x64(True):
+        loaded = program_store.compile_stored(simulate.run_loop, args, precision)
+        first, second = (jax.block_until_ready(exe(*args)) for exe in (compiled, loaded))
+    for a, b in zip(jax.tree_util.tree_leaves(first), jax.tree_util.tree_leaves(second), strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert key not in stored_programs._ahead
+
+    _fresh_recent(monkeypatch)  # another invocation: nothing loaded ahead
+    stored_programs.load_ahead("cwd\0run y")
+    assert not stored_programs._ahead
+
+
+def test_a_damaged_entry_loaded_ahead_warns_once_as_any(tmp_path, monkeypatch):
+    monkeypatch.setenv("NEUROTRACK_CACHE_DIR", str(tmp_path))
+    args, precision = _args(["sim.t_final=0.25"])
+    key = program_store.program_key(simulate.run_loop, args, precision)
+    programs = tmp_path / "programs"
+    (programs / "recent").mkdir(parents=True)
+    (programs / f"{key}.program").write_bytes(b"damaged")
+    recent = stored_programs._recent_path("cwd\0run z")
+    recent.write_text(key)
+    _fresh_recent(monkeypatch)
+    stored_programs.load_ahead("cwd\0run z")
+    assert stored_programs._ahead[key].done.wait(60) and stored_programs._ahead[key].value is None
+    with pytest.warns(RuntimeWarning, match="cannot load stored program") as caught, jax.enable_x64(True):
+        out = jax.block_until_ready(program_store.compile_stored(simulate.run_loop, args, precision)(*args))
+    assert len(caught) == 1 and np.all(np.isfinite(out["final"]["plant"]))
+    assert (programs / f"{key}.program").read_bytes() == b""

@@ -23,11 +23,14 @@ test's monkeypatch) changes the program without changing any file. Results are b
 executable XLA compiled for that program.
 
 An executable loaded from JAX's cache cannot be serialized again (XLA:CPU drops kernels: running what it
-wrote fails with ``Function ... not found``), so a program is stored only when XLA compiled it in this process: one that
-JAX's cache already had (compiled before the store, or by a library caller) is loaded from there, as before,
-and stored once XLA compiles it again. Entries are written whole (a temporary file renamed); one that cannot
-be loaded is compiled instead, with a one-line warning, and left as an empty marker so that it is not stored
-again. The directory is ``programs/`` in the compilation cache directory; it can be deleted at any time.
+wrote fails with ``Function ... not found``), so the store compiles a program it does not have with JAX's
+persistent cache off, and keeps it only when XLA compiled it in this process (not when JAX's in-memory cache
+handed back one it had loaded). A program JAX's cache has (compiled by a library caller, or before an update
+of neurotrack or of a plug-in changed the key) is thus compiled once more, as in a cold start, and then
+loaded from the store. The entries (``neurotrack.stored_programs``) are written whole; one
+that cannot be loaded is compiled instead, with a one-line warning, and left as an empty marker so that it is
+not stored again; the command line loads a warm run's entries ahead, on a thread. The directory is
+``programs/`` in the compilation cache directory; it can be deleted at any time.
 """
 
 from __future__ import annotations
@@ -36,20 +39,17 @@ import contextlib
 import functools
 import hashlib
 import os
-import pickle
 import sys
 import sysconfig
-import warnings
-import zlib
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 import jax
 import numpy as np
 
-from neurotrack.host import program_dir
+from neurotrack import stored_programs
 
-FORMAT = 1
 _PLAIN = (type(None), bool, int, float, str)
 _BY_VERSION = ("builtins", "jax", "jaxlib", "numpy")
 
@@ -149,8 +149,8 @@ def _environment() -> str:
 
     devices = jax.devices()
     config = repr(sorted((k, v) for k, v in jax.config.values.items() if k != "jax_compilation_cache_dir"))
-    return "\n".join([f"format {FORMAT}", sys.version, jax.__version__, jaxlib.__version__, np.__version__,
-                      os.environ.get("XLA_FLAGS", ""), jax.default_backend(), str(len(devices)),
+    return "\n".join([f"format {stored_programs.FORMAT}", sys.version, jax.__version__, jaxlib.__version__,
+                      np.__version__, os.environ.get("XLA_FLAGS", ""), jax.default_backend(), str(len(devices)),
                       devices[0].device_kind, config])
 
 
@@ -168,58 +168,6 @@ def program_key(fn: Any, args: tuple, precision: str) -> str | None:
     modules = {cls.__module__ for cls in classes} | {fn.__module__}
     parts += [code_fingerprint(modules), _environment()]
     return hashlib.sha256("\n".join(parts).encode()).hexdigest()
-
-
-def _entry(key: str) -> Path:
-    return program_dir() / f"{key}.program"
-
-
-def load(key: str) -> Any | None:
-    """The stored executable of ``key`` (a ``jax.stages.Compiled``), or None if there is none or it cannot
-    be loaded (a one-line warning, and the entry left as the empty marker: compiled from now on, never stored)."""
-    from jax.experimental import serialize_executable
-
-    path = _entry(key)
-    try:
-        blob = path.read_bytes()
-    except OSError:
-        return None
-    try:
-        entry = pickle.loads(zlib.decompress(blob))
-        if entry.get("format") != FORMAT or entry.get("key") != key:
-            raise ValueError("not an entry of this key")
-        return serialize_executable.deserialize_and_load(entry["executable"], entry["in_tree"], entry["out_tree"],
-                                                         execution_devices=jax.devices()[:1])
-    except Exception as exc:  # foreign, damaged, or an XLA that cannot load it: compile it, never store it again
-        warnings.warn(f"neurotrack: cannot load stored program {path.name} ({type(exc).__name__}: {exc}); "
-                      "compiling it instead, and not storing it again", RuntimeWarning, stacklevel=2)
-        with contextlib.suppress(OSError):
-            path.write_bytes(b"")
-        return None
-
-
-def save(key: str, exe: Any) -> None:
-    """Store ``exe`` under ``key``, whole or not at all; a store that cannot be written is skipped."""
-    from jax.experimental import serialize_executable
-
-    path = _entry(key)
-    try:
-        executable, in_tree, out_tree = serialize_executable.serialize(exe)
-        blob = zlib.compress(pickle.dumps({"format": FORMAT, "key": key, "executable": executable,
-                                           "in_tree": in_tree, "out_tree": out_tree}), 1)
-    except Exception as exc:  # an executable XLA cannot serialize: the run goes on, unstored
-        warnings.warn(f"neurotrack: cannot store a compiled program ({type(exc).__name__}: {exc})", RuntimeWarning,
-                      stacklevel=2)
-        return
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp.write_bytes(blob)
-        os.replace(tmp, path)
-    except OSError as exc:
-        tmp.unlink(missing_ok=True)
-        warnings.warn(f"neurotrack: cannot store a compiled program in {path.parent} ({exc})", RuntimeWarning,
-                      stacklevel=2)
 
 
 _events = {"compiles": 0, "cache hits": 0}
@@ -255,22 +203,37 @@ def _compiled_here(fn: Any, args: tuple, precision: str) -> tuple[Any, bool]:
 
 
 def compile_stored(fn: Any, args: tuple, precision: str) -> Any | None:
-    """``jit(fn)`` compiled for ``args`` through the store: loaded when it has the program, else compiled (or
-    loaded from JAX's cache) and, when XLA compiled it here, stored. None when the program cannot be keyed (the
+    """``jit(fn)`` compiled for ``args`` through the store: loaded when it has the program, else compiled by XLA
+    (not loaded from JAX's cache, see the module doc) and stored. None when the program cannot be keyed (the
     caller compiles it as usual)."""
     key = program_key(fn, args, precision)
     if key is None:
         return None
-    exe = None if _failed_before(key) else load(key)
+    exe = None if stored_programs.failed_before(key) else stored_programs.load(key)
     if exe is not None:
+        stored_programs.note_used(key)
         return exe
-    exe, fresh = _compiled_here(fn, args, precision)
-    if fresh and not _failed_before(key):  # only an executable XLA compiled here can be serialized
-        save(key, exe)
+    if stored_programs.failed_before(key):  # never stored again: compiled as any program, JAX's cache and all
+        return _compiled_here(fn, args, precision)[0]
+    with _without_jax_cache():  # what XLA loaded from there cannot be written again
+        exe, fresh = _compiled_here(fn, args, precision)
+    if fresh:
+        stored_programs.save(key, exe)
+        stored_programs.note_used(key)
     return exe
 
 
-def _failed_before(key: str) -> bool:
-    """Whether ``key``'s entry is the empty marker of one that failed to load."""
-    entry = _entry(key)
-    return entry.is_file() and entry.stat().st_size == 0
+@contextlib.contextmanager
+def _without_jax_cache() -> Iterator[None]:
+    """JAX's persistent cache off for a compile (JAX decides once per process whether it uses its cache, so
+    that decision is reset before and after)."""
+    from jax.experimental.compilation_cache import compilation_cache
+
+    enabled = jax.config.jax_enable_compilation_cache
+    compilation_cache.reset_cache()
+    jax.config.update("jax_enable_compilation_cache", False)
+    try:
+        yield
+    finally:
+        jax.config.update("jax_enable_compilation_cache", enabled)
+        compilation_cache.reset_cache()
