@@ -134,7 +134,8 @@ def batch_compile(name: str, n: int, t_final: float | None = None) -> dict[str, 
 
 def measure(name: str, warm: int) -> dict[str, dict[str, float]]:
     """Cold (empty cache) and best-of-``warm`` warm runs of one scenario in a fresh cache directory, with the
-    program store (as the command line runs) and without it (JAX's cache alone, filled by the cold run too)."""
+    program store (as the command line runs) and without it (JAX's cache alone: the first of those fills it, as
+    the store compiles what it lacks without JAX's cache)."""
     cache = Path(tempfile.mkdtemp(prefix="neurotrack-startup-"))
     try:
         cold = run_once(name, cache)

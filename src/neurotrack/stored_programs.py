@@ -6,11 +6,12 @@ apart (the executable's part names only JAX's classes, so a thread can load it w
 still importing the classes of the trees). One that cannot be loaded becomes an empty marker, so that its
 program is compiled from then on and never stored again.
 
-*Loading ahead* (``load_ahead``): XLA's load of an executable (0.2-0.8 s for a bundled scenario's run) holds
+*Loading ahead* (``load_ahead``): XLA's load of an executable (0.2-0.5 s for a bundled scenario's run) holds
 no Python lock, so the command line starts loading the programs that the last process with the same
-arguments and working directory used (listed in ``programs/recent/``) as soon as JAX is imported, beside
-its own imports and the scenario's build. ``load`` takes a loaded one only for the same key, which is
-made from the program as before: what was loaded ahead for other code or another scenario is not used.
+arguments and working directory used (listed in ``programs/recent/``), or else the last process's, as soon
+as JAX is imported, beside its own imports and the scenario's build. ``load`` takes a loaded one only for the
+same key, which is made from the program as before: what was loaded ahead for other code or another scenario
+is not used.
 """
 
 from __future__ import annotations
@@ -106,16 +107,35 @@ def _load_each(slots: list[tuple[str, _Ahead]]) -> None:
             slot.done.set()
 
 
+def _keys_in(path: Path) -> list[str]:
+    try:
+        return path.read_text().split()
+    except OSError:
+        return []
+
+
+def _newest(folder: Path) -> Path | None:
+    """The list of the invocation used last (a list is touched when its invocation runs)."""
+    with contextlib.suppress(OSError):
+        return max(folder.iterdir(), key=lambda p: p.stat().st_mtime, default=None)
+    return None
+
+
 def load_ahead(invocation: str) -> None:
     """Start loading, on a daemon thread, the programs the last process of ``invocation`` (the command line's
-    working directory and arguments) used; remember the ones this process uses (see the module doc). For
-    the command line, with the store on (``neurotrack.host.stores_programs``)."""
+    working directory and arguments) used, else those of the last invocation (the same command with another
+    ``--set`` value runs the same programs); remember the ones this process uses (see the module doc). For the
+    command line, with the store on (``neurotrack.host.stores_programs``)."""
     path = _recent_path(invocation)
-    try:
-        keys = path.read_text().split()
-    except OSError:
-        keys = []
-    _recent.update(path=path, keys=keys, used=[])
+    own = _keys_in(path)
+    _recent.update(path=path, keys=own, used=[])
+    if own:
+        with contextlib.suppress(OSError):
+            os.utime(path)
+        keys = own
+    else:
+        newest = _newest(path.parent)
+        keys = [] if newest is None else _keys_in(newest)
     sizes = {k: entry_path(k).stat().st_size for k in keys if entry_path(k).is_file()}
     keys = sorted((k for k, size in sizes.items() if size), key=sizes.__getitem__, reverse=True)  # longest first
     if keys:

@@ -204,8 +204,17 @@ def test_a_program_loaded_ahead_is_the_stored_one_used_for_its_key_only(tmp_path
         np.testing.assert_array_equal(a, b)
     assert key not in stored_programs._ahead
 
-    _fresh_recent(monkeypatch)  # another invocation: nothing loaded ahead
+    _fresh_recent(monkeypatch)  # another invocation (another --set value): the last invocation's programs
     stored_programs.load_ahead("cwd\0run y")
+    assert list(stored_programs._ahead) == [key]
+    later = stored_programs._recent_path("cwd\0run z")
+    later.write_text("0" * 64)  # the newest list, of a program not stored
+    os.utime(later, (later.stat().st_mtime + 10,) * 2)
+    _fresh_recent(monkeypatch)
+    stored_programs.load_ahead("cwd\0run x")  # its own list first
+    assert list(stored_programs._ahead) == [key]
+    _fresh_recent(monkeypatch)
+    stored_programs.load_ahead("cwd\0run w")  # the newest list: nothing there to load
     assert not stored_programs._ahead
 
 
