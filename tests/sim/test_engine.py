@@ -166,21 +166,11 @@ def test_a_padded_batch_returns_each_run_as_run_alone():
 
 @register("plant", "test-forced")
 @system
-class Forced(Plant):
+class Forced(Exploding):
     """ẋ = −x + cos t + u, x(0) = 1: x(t) = (cos t + sin t)/2 + e^{−t}/2."""
-
-    state_names = ("x",)
-    input_names = ("u",)
-    tracked_names = ("x",)
-
-    def initial_state(self):
-        return jnp.ones(1)
 
     def dynamics(self, x, u, t):
         return -x + jnp.cos(t) + u
-
-    def tracking_errors(self, x, ref):
-        return {"x": -x[0]}
 
 
 def _forced(t):
