@@ -40,9 +40,9 @@ def test_an_evaluated_string_a_gc_callback_and_an_import_are_not(tmp_path, monke
 
 PROGRAM = """
 import os, signal, sys, time
-from neurotrack.cli import _interrupted
+from neurotrack.cli import _catch_interrupts
 
-signal.signal(signal.SIGINT, _interrupted)
+_catch_interrupts()
 try:
     {work}
     deadline = time.monotonic() + 20
@@ -62,12 +62,30 @@ def _run(tmp_path, work: str, after: str) -> subprocess.CompletedProcess:
                           cwd=tmp_path)
 
 
+
 def test_ctrl_c_inside_an_eval_is_raised_after_it_and_the_exit_code_stays_130(tmp_path):
     # raised inside the eval, CPython 3.11 would record it as unhandled and end the process by SIGINT (-2)
     res = _run(tmp_path, "done = []; eval(\"__import__('os').kill(__import__('os').getpid(), 2) or "
                          "done.append(sum([i for i in range(10**6)]))\")", "*done")
     assert (res.returncode, res.stderr.strip(), res.stdout.strip()) == (130, "interrupted",
                                                                          f"raised after {sum(range(10**6))}")
+
+
+def test_ctrl_c_inside_a_weakref_callback_is_raised_again_after_it_without_a_word(tmp_path):
+    # raised inside the callback, Python prints "Exception ignored in ..." and drops it: the run would go on
+    program = textwrap.dedent("""
+        import weakref
+        class Thing: pass
+        thing = Thing()
+        def gone(_):
+            os.kill(os.getpid(), 2)
+            sum([i for i in range(10**6)])  # the handler runs in here
+        ref = weakref.ref(thing, gone)
+        del thing
+    """).replace("\n", "\n    ")
+    res = _run(tmp_path, program, "'the callback'")
+    assert (res.returncode, res.stderr.strip(), res.stdout.strip()) == (130, "interrupted",
+                                                                         "raised after the callback")
 
 
 def test_ctrl_c_inside_an_import_leaves_the_module_whole(tmp_path):

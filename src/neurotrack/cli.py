@@ -5,7 +5,7 @@ from __future__ import annotations
 import signal
 import sys
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 
@@ -98,7 +98,7 @@ def main() -> None:
     float64 outside the compiled runs too (log replays, peers in the benchmark)."""
     from neurotrack import interrupts
 
-    signal.signal(signal.SIGINT, _interrupted)  # first: a Ctrl-C from here on is one line and exit 130
+    _catch_interrupts()  # first: a Ctrl-C from here on is one line and exit 130
     code: int | str | None = 0
     try:
         from neurotrack.host import configure, import_jax
@@ -160,6 +160,24 @@ def entry() -> None:
         with contextlib.suppress(OSError, ValueError):  # a closed pipe (`| head`): nothing more can be said
             stream.flush()
     os._exit(code or 0)
+
+
+def _catch_interrupts() -> None:
+    """Ctrl-C from here on: ``_interrupted``, also where Python drops what is raised (see ``_dropped``)."""
+    signal.signal(signal.SIGINT, _interrupted)
+    sys.unraisablehook = _dropped
+
+
+def _dropped(unraisable: Any) -> None:
+    """Python prints and drops an exception raised where it cannot propagate (a weakref callback, a
+    ``__del__``): the Ctrl-C raised there is raised again, without a word, once that has returned."""
+    from neurotrack import interrupts
+
+    if isinstance(unraisable.exc_value, KeyboardInterrupt) and interrupts.pending():
+        signal.signal(signal.SIGINT, _interrupted)  # it had been set to ignore a second Ctrl-C while unwinding
+        interrupts.redeliver()
+        return
+    sys.__unraisablehook__(unraisable)
 
 
 def _interrupted(signum: int, frame: object) -> None:
