@@ -164,8 +164,13 @@ def entry() -> None:
 
 def _catch_interrupts() -> None:
     """Ctrl-C from here on: ``_interrupted``, also where Python drops what is raised (see ``_dropped``)."""
+    global _unraisable_before
     signal.signal(signal.SIGINT, _interrupted)
-    sys.unraisablehook = _dropped
+    if sys.unraisablehook is not _dropped:
+        _unraisable_before, sys.unraisablehook = sys.unraisablehook, _dropped
+
+
+_unraisable_before = sys.__unraisablehook__
 
 
 def _dropped(unraisable: Any) -> None:
@@ -177,7 +182,7 @@ def _dropped(unraisable: Any) -> None:
         signal.signal(signal.SIGINT, _interrupted)  # it had been set to ignore a second Ctrl-C while unwinding
         interrupts.redeliver()
         return
-    sys.__unraisablehook__(unraisable)
+    _unraisable_before(unraisable)
 
 
 def _interrupted(signum: int, frame: object) -> None:
