@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gc
+import os
 import signal
 import subprocess
 import sys
@@ -122,3 +123,27 @@ def test_an_error_an_extension_makes_of_the_ctrl_c_still_exits_130(monkeypatch, 
             cli.main()
     finally:
         signal.signal(signal.SIGINT, before)
+
+
+def test_ctrl_c_while_the_command_line_imports_jax_is_one_line_and_130(tmp_path):
+    """``neurotrack`` imports JAX (0.7 s) before ``main()``: its Ctrl-C handling starts before that import."""
+    (tmp_path / "imported_at_start.py").write_text(textwrap.dedent("""
+        import os
+        os.kill(os.getpid(), 2)
+        TOTAL = sum([i for i in range(10**6)])  # the handler runs in here: an import, raised after it
+    """))
+    program = textwrap.dedent("""
+        import sys
+        import neurotrack.host as host
+        real = host.import_jax
+        def import_jax():
+            import imported_at_start  # noqa: F401
+            real()
+        host.import_jax = import_jax
+        sys.argv = ["neurotrack", "list"]
+        from neurotrack.cli import entry
+        entry()
+    """)
+    res = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True, timeout=120, cwd=tmp_path,
+                         env={**os.environ, "PYTHONPATH": str(tmp_path)})
+    assert (res.returncode, res.stderr.strip(), res.stdout) == (130, "interrupted", "")

@@ -9,6 +9,7 @@ from typing import Annotated, Any
 
 import typer
 
+from neurotrack import interrupts  # here, not in the handler: a Ctrl-C may land while it is being imported
 from neurotrack.errors import NeurotrackError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, rich_markup_mode=None,
@@ -96,8 +97,6 @@ def main() -> None:
 
     The command line owns its process, so it applies the host settings before JAX starts and computes in
     float64 outside the compiled runs too (log replays, peers in the benchmark)."""
-    from neurotrack import interrupts
-
     _catch_interrupts()  # first: a Ctrl-C from here on is one line and exit 130
     code: int | str | None = 0
     try:
@@ -139,17 +138,21 @@ def entry() -> None:
 
     from neurotrack.host import configure, import_jax, stores_programs
 
-    import_jax()  # before configure(), which imports JAX
-    configure(store_programs=True)
-    if stores_programs():  # XLA loads the last such run's programs while this one imports and builds
-        from neurotrack.stored_programs import load_ahead
-
-        load_ahead("\0".join([os.getcwd(), *sys.argv[1:]]))
+    _catch_interrupts()  # first: a Ctrl-C while JAX is imported is one line and exit 130 too
     try:
+        import_jax()  # before configure(), which imports JAX
+        configure(store_programs=True)
+        if stores_programs():  # XLA loads the last such run's programs while this one imports and builds
+            from neurotrack.stored_programs import load_ahead
+
+            load_ahead("\0".join([os.getcwd(), *sys.argv[1:]]))
         main()
         code: int | str | None = 0
     except SystemExit as exc:
         code = exc.code
+    except KeyboardInterrupt:  # raised before main() took over
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        code = 130
     if isinstance(code, str):  # sys.exit's convention: a message, exit 1
         print(code, file=sys.stderr)
         code = 1
@@ -176,8 +179,6 @@ _unraisable_before = sys.__unraisablehook__
 def _dropped(unraisable: Any) -> None:
     """Python prints and drops an exception raised where it cannot propagate (a weakref callback, a
     ``__del__``): the Ctrl-C raised there is raised again, without a word, once that has returned."""
-    from neurotrack import interrupts
-
     if isinstance(unraisable.exc_value, KeyboardInterrupt) and interrupts.pending():
         signal.signal(signal.SIGINT, _interrupted)  # it had been set to ignore a second Ctrl-C while unwinding
         interrupts.redeliver()
@@ -187,8 +188,6 @@ def _dropped(unraisable: Any) -> None:
 
 def _interrupted(signum: int, frame: object) -> None:
     """Say so once, then unwind: output directories remove what they had not finished (exit 130)."""
-    from neurotrack import interrupts
-
     if not interrupts.pending():
         interrupts.mark()
         typer.echo("interrupted", err=True)
