@@ -63,7 +63,6 @@ def _run(tmp_path, work: str, after: str) -> subprocess.CompletedProcess:
                           cwd=tmp_path)
 
 
-
 def test_ctrl_c_inside_an_eval_is_raised_after_it_and_the_exit_code_stays_130(tmp_path):
     # raised inside the eval, CPython 3.11 would record it as unhandled and end the process by SIGINT (-2)
     res = _run(tmp_path, "done = []; eval(\"__import__('os').kill(__import__('os').getpid(), 2) or "

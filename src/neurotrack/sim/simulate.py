@@ -152,7 +152,7 @@ def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False
 
     init = (s0, d0, jnp.asarray(False), jnp.asarray(n, dtype=jnp.int32))
     body = jax.checkpoint(chunk) if remat else chunk
-    (s_end, _, bad, j_bad), recs = jax.lax.scan(body, init, jnp.arange(n + continuous, dtype=jnp.int32))
+    (s_end, _, bad, j_bad), recs = jax.lax.scan(body, init, jnp.arange(n + 1 if continuous else n, dtype=jnp.int32))
     if not continuous:  # the last record: measured without noise
         t_end = jnp.asarray(float(n * m * h))  # weakly typed, as a period's time
         u, _, signals, _ = loop.control(s_end, t_end)
