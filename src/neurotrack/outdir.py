@@ -19,7 +19,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from neurotrack.errors import ConfigError
-from neurotrack.interrupts import raise_if_pending
+from neurotrack.interrupts import held_interrupts, raise_if_pending
 
 # files by which a directory is recognised as neurotrack's own output (safe to replace as a whole)
 MARKERS = ("metrics.json", "comparison.csv", "identify.json", "replay.json", "results.csv", "export.json",
@@ -108,8 +108,10 @@ def output_dir(path: str | Path | None, option: str = "--out") -> Iterator[Path 
         return
     out = check_out(path, option)
     out.parent.mkdir(parents=True, exist_ok=True)
-    lock = _lock(out, option)
+    lock = None
     try:
+        with held_interrupts():  # a Ctrl-C while the lock is taken is raised once the lock is ours to remove
+            lock = _lock(out, option)
         _remove_stale_temporaries(out)
         tmp = out.parent / f".{out.name}.tmp-{os.getpid()}"
         shutil.rmtree(tmp, ignore_errors=True)
@@ -122,4 +124,5 @@ def output_dir(path: str | Path | None, option: str = "--out") -> Iterator[Path 
             raise
         _replace(out, tmp)
     finally:
-        lock.unlink(missing_ok=True)
+        if lock is not None:
+            lock.unlink(missing_ok=True)
