@@ -216,3 +216,28 @@ def test_the_continuous_program_holds_the_derivative_once_per_rk4_stage_and_one_
         jaxpr = jax.make_jaxpr(lambda lp: simulate_mod.run_loop(lp, stage_loop=stage_loop))(loop).jaxpr
     assert _calls(jaxpr, "_derivative") == 3
     assert _calls(jaxpr, "_record") == 1
+
+
+def test_a_latency_of_one_period_applies_each_input_one_period_late():
+    from neurotrack.sim.period import hold_period
+
+    sampled = ["sim.mode=sampled", "sim.sample_time=0.01", "sim.t_final=1.0"]
+    late = load_scenario("arm-pid", [*sampled, "sim.latency=1.0"]).loop
+    prompt = load_scenario("arm-pid", sampled).loop
+    s = {"plant": late.plant.initial_state(), "ref": late.reference.initial_state(), "hold": jnp.array([3.0, -2.0])}
+    u = jnp.array([50.0, 40.0])
+    k = jnp.asarray(7)
+    delayed = hold_period(late, s, u, k)
+    as_if_held = hold_period(prompt, s, s["hold"], k)  # the last period's input over the whole period
+    np.testing.assert_array_equal(delayed["plant"], as_if_held["plant"])
+    assert not np.allclose(hold_period(prompt, s, u, k)["plant"], delayed["plant"])
+    np.testing.assert_array_equal(delayed["hold"], u)  # and the new input holds over the next one
+
+
+@pytest.mark.parametrize(("sets", "needle"), [(["sim.latency=0.5"], "sim.latency: needs sim.mode = 'sampled'"),
+                                              (["sim.mode=sampled", "sim.latency=1.5"], "in [0, 1], got 1.5")])
+def test_latency_is_checked(sets, needle):
+    from neurotrack.infra.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=needle.replace("[", r"\[").replace("]", r"\]")):
+        load_scenario("arm-pid", sets)

@@ -29,6 +29,12 @@ class Plant:
     message_layout: ClassVar[MessageLayout | None] = None  # its ROS 2 messages (None: the generic layout)
     log_replay: ClassVar[bool] = False  # the shipped experiment log (a Nexus Mecanum robot's) compares with it
     limit_keys: ClassVar[tuple[str, ...]] = ()  # parameters ``saturate``/``input_limits`` read (a law's model)
+    # the parameters each kind of uncertainty moves (``neurotrack league``'s conditions are written in these roles,
+    # so that "payload" or "friction ×3" means the same on every plant): "mass", "inertia", "gravity",
+    # "viscous", "coulomb" (friction coefficients), "disturbance" (the amplitude of the plant's own sinusoidal
+    # disturbance, one entry per force coordinate), "limit" (actuator limits, in input units), "initial" (the
+    # initial coordinates, one entry per coordinate). A role a plant lacks is absent: the league says so.
+    uncertain_keys: ClassVar[dict[str, tuple[str, ...]]] = {}
 
     def drawing(self) -> Drawing | None:
         """What an animation draws of the plant (``plants.drawing``); None: nothing to draw."""

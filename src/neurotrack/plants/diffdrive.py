@@ -73,6 +73,9 @@ class DiffDrive(Mechanical, Unicycle, Plant):
     base_parameter_names = ("mass", "inertia", "viscous_v", "viscous_omega", "coulomb_v", "coulomb_omega")
     full_input_rank = True  # B̄ is invertible: computed torque on ν = (v, ω)
     input_model_keys = ("wheel_radius", "half_axle")  # what B̄⁻¹ reads: a law's model of the robot
+    uncertain_keys = {
+        "mass": ("mass",), "inertia": ("inertia",), "viscous": ("friction_viscous",),
+        "coulomb": ("friction_coulomb",), "disturbance": ("disturbance_amp",), "initial": ("pose0",)}
     theta_keys = ("mass", "inertia", "friction_viscous", "friction_coulomb", "coulomb_eps")  # what θ, F̄ read
     identifier_defaults = {"network": {"lam": [0.5, 1.0]}, "gains": {"alpha1": 4.0, "alpha2": 3.0},  # dnn-identifier
                            "excitation": {"amplitude": [8.0, 3.0], "f_min": 0.2, "f_max": 2.0}}

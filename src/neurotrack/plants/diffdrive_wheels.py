@@ -95,6 +95,9 @@ class DiffDriveWheels(Mechanical, Unicycle, Plant):
     velocity_names = ("w_right", "w_left")
     base_parameter_names = ("p1", "p2", "p3")
     full_input_rank = True  # B = I on the wheel rates
+    uncertain_keys = {
+        "mass": ("mass_platform", "mass_wheel"), "inertia": ("inertia_platform", "inertia_wheel", "inertia_motor"),
+        "disturbance": ("disturbance_amp",), "initial": ("pose0",)}  # no friction in Fukao's model
     theta_keys = ("wheel_radius", "half_axle", "com_offset", "mass_platform", "mass_wheel", "inertia_platform",
                   "inertia_wheel", "inertia_motor")  # what p of eq. (4) and θ̇ read
     twist_keys = ("wheel_radius", "half_axle")  # what (v, ω) ↔ (ω_R, ω_L) reads

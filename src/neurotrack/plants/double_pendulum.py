@@ -56,6 +56,9 @@ class DoublePendulum(Mechanical, Plant):
     velocity_names = ("dq1", "dq2")
     base_parameter_names = ("inertia_1", "inertia_12", "inertia_2", "gravity_1", "gravity_2",
                             "viscous_1", "viscous_2")
+    uncertain_keys = {
+        "mass": ("m1", "m2"), "gravity": ("g",), "viscous": ("friction",), "disturbance": ("disturbance_amp",),
+        "initial": ("q0",)}  # point masses; no Coulomb friction in the model
     theta_keys = ("m1", "m2", "l1", "l2", "g", "friction")  # the fields θ is made of
     identifier_defaults = {"network": {"lam": 20.0}, "gains": {"eta": 50.0},  # dnn-identifier
                            "excitation": {"amplitude": [2.0, 1.0], "f_min": 0.05, "f_max": 2.0}}

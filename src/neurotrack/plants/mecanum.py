@@ -121,6 +121,10 @@ class Mecanum(Mechanical, Nonholonomic, MotorDriven, Plant):
              **{n: "rad/s" for n in WHEEL_NAMES}, **{f"u{i}": "V" for i in range(1, 5)}}
 
     limit_keys = ("supply",)
+    uncertain_keys = {
+        "mass": ("m1", "m2"), "inertia": ("J1", "J2", "J3"), "viscous": ("friction_viscous", "k_v"),
+        "coulomb": ("friction_coulomb",), "disturbance": ("disturbance_amp",), "limit": ("supply",),
+        "initial": ("pose0",)}
 
     def input_limits(self) -> dict[str, tuple[float, float]]:
         return {n: (-float(self.supply), float(self.supply)) for n in self.input_names}

@@ -88,6 +88,10 @@ class TwoLinkArm(Mechanical, Plant):
     units = {"q1": "rad", "q2": "rad", "dq1": "rad/s", "dq2": "rad/s", "tau1": "N m", "tau2": "N m"}
 
     limit_keys = ("torque_limit",)
+    uncertain_keys = {
+        "mass": ("m1", "m2"), "gravity": ("g",), "viscous": ("friction_viscous",),
+        "coulomb": ("friction_coulomb",), "disturbance": ("disturbance_amp",), "limit": ("torque_limit",),
+        "initial": ("q0",)}  # point masses: the inertia moves with the masses
 
     def input_limits(self) -> dict[str, tuple[float, float]]:
         limit = [float(v) for v in self.torque_limit]

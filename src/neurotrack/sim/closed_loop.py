@@ -42,6 +42,9 @@ class SimSettings:
     noise_seed: int = param(0, doc="seed of the measurement noise")
     jitter: float = param(0.0, check="nonneg",
                           doc="input latency jitter: each new input applies after U(0, jitter)·sample_time (sampled)")
+    latency: float = param(0.0, check="nonneg",
+                           doc="fixed input latency, a fraction of the sample period: each new input applies after "
+                               "min(latency + U(0, jitter), 1)·sample_time (1: one sample of delay; sampled)")
 
     def validate(self, where: str) -> None:
         if self.dt > self.t_final:
@@ -60,11 +63,13 @@ class SimSettings:
                               "every period (record_dt = sample_time) and read the change of the recorded "
                               "lyapunov (metrics.lyapunov_metrics: its rises)")
         if self.mode != "sampled":
-            for name in ("noise_std", "jitter"):
+            for name in ("noise_std", "jitter", "latency"):
                 if float(getattr(self, name)) > 0:
                     raise ConfigError(f"{where}.{name}: needs sim.mode = 'sampled' (the controller samples)")
-        if not 0.0 <= float(self.jitter) <= 1.0:
-            raise ConfigError(f"{where}.jitter: a fraction of the sample period in [0, 1], got {float(self.jitter)}")
+        for name in ("jitter", "latency"):
+            if not 0.0 <= float(getattr(self, name)) <= 1.0:
+                raise ConfigError(f"{where}.{name}: a fraction of the sample period in [0, 1], got "
+                                  f"{float(getattr(self, name))}")
         if not 0.0 < self.steady_fraction <= 1.0:
             raise ConfigError(f"{where}.steady_fraction: must be in (0, 1], got {self.steady_fraction}")
 

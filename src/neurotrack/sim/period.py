@@ -8,7 +8,7 @@ Period ``k`` starts at t = k·``sample_time``:
   optional residual added to the controller's input), and the controller's own state advanced by its discrete
   ``update`` over ``sample_time`` (forward Euler by default);
 * ``hold_period``: plant and reference moved over the period by ``sample_time/dt`` RK4 substeps with the input
-  on zero-order hold (after a random latency the last period's input holds); ``reference_period`` is its
+  on zero-order hold (for a latency the last period's input holds); ``reference_period`` is its
   reference part alone (the runtime has no plant: the reference's derivative never reads it, so it is the same
   arithmetic on its own);
 * ``diverged``: the criterion that freezes a run (a non-finite state, or |plant state| > ``divergence_limit``).
@@ -55,10 +55,11 @@ def _substeps(loop: ClosedLoop, field: Callable[[Array], Callable[[Any, Array], 
 
 def hold_period(loop: ClosedLoop, s: State, u: Array, k: Array, stage_loop: bool = False) -> State:
     """Plant and reference of ``s`` moved over controller period ``k`` with ``u`` on zero-order hold: the new input
-    takes over after a random latency (whole substeps, ``period_keys``' jitter key), before that the last period's
-    (``s["hold"]``) holds. Returns ``{"plant", "ref", "hold": u}``; ``stage_loop``: see ``rk4_step``."""
+    takes over after a latency (``sim.latency`` plus a random part from ``period_keys``' jitter key, in whole
+    substeps, at most the period), before that the last period's (``s["hold"]``) holds. Returns ``{"plant", "ref", "hold": u}``; ``stage_loop``: see ``rk4_step``."""
     sim = loop.sim
-    delay = jnp.floor(jax.random.uniform(period_keys(loop, k)[1]) * sim.jitter * sim.substeps)
+    late = sim.latency + jax.random.uniform(period_keys(loop, k)[1]) * sim.jitter
+    delay = jnp.floor(jnp.minimum(late, 1.0) * sim.substeps)
 
     def field(i: Array) -> Callable[[State, Array], State]:
         v = jnp.where(i < delay, s["hold"], u)

@@ -10,6 +10,7 @@ Each run is a directory with ``timeseries.csv``, ``metrics.json`` and ``scenario
     replay    replay.json                                the simulated run, DIR/sim/
     tune      best.toml or trials.parquet                none kept
     ablate    ablation.csv                               none kept
+    league    league.json + league.parquet               none kept
 """
 
 from __future__ import annotations
@@ -39,14 +40,14 @@ def detect_kind(directory: str | Path) -> str:
                     "then give DIR)")
         raise ConfigError(f"{directory}: not a directory{hint}")
     has = {p.name for p in d.iterdir()}
-    for kind, markers in (("replay", {"replay.json"}), ("identify", {"identify.json"}),
+    for kind, markers in (("league", {"league.json", "league.parquet"}), ("replay", {"replay.json"}), ("identify", {"identify.json"}),
                           ("sweep", {"sweep.json"}), ("tune", {"best.toml"}), ("tune", {"trials.parquet"}),
                           ("ablate", {"ablation.csv"}), ("compare", {"comparison.csv"}), ("compare", {"results.csv"}),
                           ("sweep", {"summary.json", "runs.parquet"}), ("run", {"metrics.json", "timeseries.csv"})):
         if markers <= has:
             return kind
     raise ConfigError(f"{directory}: not a neurotrack output directory (no metrics.json with timeseries.csv, "
-                      "comparison.csv, sweep.json, identify.json, replay.json, best.toml or ablation.csv)")
+                      "comparison.csv, sweep.json, identify.json, replay.json, best.toml, ablation.csv or league.json)")
 
 
 def read_signals(path: Path) -> dict[str, np.ndarray]:

@@ -19,6 +19,7 @@ SIM_KEYS = (("t_final", "duration", "s"), ("dt", "RK4 step dt", "s"), ("mode", "
             ("record_dt", "recorded every", "s"),
             ("precision", "arithmetic", ""), ("noise_std", "measurement noise (std)", ""),
             ("jitter", "input latency jitter (fraction of a period)", ""),
+            ("latency", "input latency (fraction of a period)", ""),
             ("lyapunov_rate", "V̇ recorded exactly (sim.lyapunov_rate)", ""))
 
 
@@ -47,7 +48,7 @@ def settings_table(run: RunOnDisk) -> str:
                                    ("plant", "controller", "reference") if doc.get(sec)]
     sim = doc.get("sim", {})
     for key, label, unit in SIM_KEYS:
-        if key not in sim or (key in ("noise_std", "jitter") and not sim[key]):
+        if key not in sim or (key in ("noise_std", "jitter", "latency") and not sim[key]):
             continue
         value = sim[key]
         if key == "mode":

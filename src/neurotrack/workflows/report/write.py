@@ -40,9 +40,9 @@ def report(directory: str | Path, animation: bool = True, source: str | None = N
 
 
 def _optional_builders() -> dict[str, Callable[[Path, bool], Page]]:
-    from neurotrack.workflows.report import study_pages
+    from neurotrack.workflows.report import league_page, study_pages
 
-    return {"tune": study_pages.tune_page, "ablate": study_pages.ablate_page}
+    return {"tune": study_pages.tune_page, "ablate": study_pages.ablate_page, "league": league_page.league_page}
 
 
 def write_report(directory: str | Path, out: str | Path | None = None, animation: bool = True,

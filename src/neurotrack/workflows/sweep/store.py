@@ -74,7 +74,7 @@ class SweepStore:
         return SweepManifest.read(self.manifest_path)
 
     def write_manifest(self, manifest: SweepManifest) -> None:
-        _atomic(self.manifest_path, lambda fh: fh.write(manifest.to_json().encode()))
+        atomic_write(self.manifest_path, lambda fh: fh.write(manifest.to_json().encode()))
 
     def chunk_path(self, index: int) -> Path:
         return self.chunks / f"chunk-{index:05d}.parquet"
@@ -120,7 +120,7 @@ class SweepStore:
         meta = {**(table.schema.metadata or {}), CHUNK_KEY: json.dumps(info).encode(),
                 MANIFEST_KEY: manifest.to_json().encode()}
         table = table.replace_schema_metadata(meta)
-        _atomic(path, lambda fh: pq.write_table(table, fh))
+        atomic_write(path, lambda fh: pq.write_table(table, fh))
         return path
 
     def read_chunk(self, manifest: SweepManifest, index: int) -> pd.DataFrame | None:
@@ -145,8 +145,8 @@ class SweepStore:
     def write_runs(self, df: pd.DataFrame) -> list[Path]:
         parquet, csv = self.out / "runs.parquet", self.out / "runs.csv"
         table = pa.Table.from_pandas(df, preserve_index=False)
-        _atomic(parquet, lambda fh: pq.write_table(table, fh))
-        _atomic(csv, lambda fh: fh.write(df.to_csv(index=False).encode()))
+        atomic_write(parquet, lambda fh: pq.write_table(table, fh))
+        atomic_write(csv, lambda fh: fh.write(df.to_csv(index=False).encode()))
         return [parquet, csv]
 
 
@@ -235,7 +235,7 @@ def _take_lock(out: Path, path: Path) -> IO[str]:
     raise ConfigError(f"{out}: another sweep is starting or ending in this directory; try again")
 
 
-def _atomic(path: Path, write: Any) -> None:
+def atomic_write(path: Path, write: Any) -> None:
     """Write through ``write(binary file)`` into ``path.tmp``, flush to disk, then rename over ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(path.name + ".tmp")

@@ -1,0 +1,59 @@
+"""``neurotrack league [--plants …] [--controllers …] [--conditions …] [--references …] [--condition NAME:…]
+[--reference NAME:…] [--seeds N] [--quick] [--workers N] --out DIR``: every valid pair × conditions × references × seeds.
+
+Writes league.parquet, league.md, one heatmap per plant and league.json into DIR; a rerun with the same DIR
+resumes (nothing lost, nothing redone). ``--quick``: the conditions nominal, payload and wrong-model on each
+plant's own reference, 2 seeds unless ``--seeds`` says otherwise.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+
+def _names(text: str | None) -> tuple[str, ...] | None:
+    return tuple(p.strip() for p in text.split(",") if p.strip()) if text else None
+
+
+def league_cmd(
+    out: Annotated[Path, typer.Option("--out", metavar="DIR", help="directory of the league (resumed if there)")],
+    plants: Annotated[str | None, typer.Option("--plants", help="comma-separated plant kinds (default: all)")]
+    = None,
+    controllers: Annotated[str | None, typer.Option("--controllers", help="comma-separated laws (default: all)")]
+    = None,
+    conditions: Annotated[str | None, typer.Option("--conditions", help="comma-separated condition names "
+                                                   "(default: every shipped one)")] = None,
+    references: Annotated[str | None, typer.Option("--references", help="comma-separated reference names "
+                                                   "(default: every shipped one)")] = None,
+    condition: Annotated[list[str] | None, typer.Option("--condition", metavar="NAME:KEY=VALUE,...|FILE.toml",
+                                                        help="add a condition (repeatable)")] = None,
+    reference: Annotated[list[str] | None, typer.Option("--reference", metavar="NAME:KEY=VALUE,...|FILE.toml",
+                                                        help="add a reference (repeatable)")] = None,
+    seeds: Annotated[int | None, typer.Option("--seeds", help="seeds a cell (default 3; --quick 2)")] = None,
+    seed: Annotated[int, typer.Option("--seed", help="the league's seed: cell draws come from rng([seed, cell, s])")]
+    = 0,
+    quick: Annotated[bool, typer.Option("--quick", help="nominal, payload, wrong-model on the plants' own "
+                                        "references")] = False,
+    workers: Annotated[int | None, typer.Option("--workers", help="processes that compile and run groups at once "
+                                                "(default: one a core, at most 4)")] = None,
+    no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the heatmaps")] = False,
+) -> None:
+    """Which controller wins on which robot under which uncertainty: every valid pair, with intervals."""
+    from neurotrack.workflows.league import LeagueSpec, run_league
+
+    spec = LeagueSpec(plants=_names(plants), controllers=_names(controllers), conditions=_names(conditions),
+                      references=_names(references), user_conditions=tuple(condition or ()),
+                      user_references=tuple(reference or ()), seeds=seeds if seeds is not None else 2 if quick else 3,
+                      seed=seed, quick=quick)
+    outcome = run_league(spec, out, plots=not no_plots, workers=workers)
+    t = outcome.summary["times_s"]
+    typer.echo(f"{outcome.summary['cells']} runs in {outcome.summary['groups']} groups "
+               f"({outcome.summary['groups_resumed']} resumed), {t['total']:.0f} s ({t['compile']:.0f} s compiling)")
+    typer.echo(f"wrote {out}/league.md, league.parquet, league.json")
+
+
+def register(app: typer.Typer) -> None:
+    app.command("league")(league_cmd)

@@ -1,0 +1,130 @@
+"""One league cell: a pair on a reference under a condition with one seed, as the overrides of its scenario.
+
+The reference is applied first (the first of its forms the pair builds with, ``placed``), then the condition:
+each role change (``catalog.RoleChange``) moves every key the plant declares for that role
+(``Plant.uncertain_keys``), on the truth (``plant.KEY``) or on the controller's model (``controller.model.KEY``,
+only the keys the law's model has: a law that reads no model is not moved by a wrong one, and an oracle has no
+model of its own), then the condition's own dotted keys. What a cell draws (a ``choice(0.7, 1.3)``, the seeded
+initial offset) comes from ``numpy.random.default_rng([league seed, cell key, seed])``: it depends on the
+pair, reference, condition and seed alone, never on what else runs.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from neurotrack.description import table_get
+from neurotrack.infra.errors import ConfigError
+from neurotrack.scenarios.loader import Scenario, apply_overrides, build_scenario
+from neurotrack.services.spec import parse_vary
+from neurotrack.workflows.league.catalog import Condition, ReferenceDef, RoleChange
+from neurotrack.workflows.league.entrants import Entrant
+
+FORCE_ROLES = ("disturbance", "coulomb")  # their peak is the peak force per force coordinate; limit's, per input
+
+
+@dataclass(frozen=True)
+class Peaks:
+    """The plant's nominal peak force (per force coordinate) and input (per input) on one reference."""
+
+    force: tuple[float, ...]
+    input: tuple[float, ...]
+
+
+def placed(entrant: Entrant, ref: ReferenceDef) -> tuple[dict[str, Any], Scenario] | str:
+    """The pair's document on ``ref`` and its built scenario, or why none of ``ref``'s forms fits the pair."""
+    if not ref.forms:
+        doc = copy.deepcopy(entrant.doc)
+        return doc, build_scenario(doc, source=entrant.scenario)
+    why = []
+    for form in ref.forms:
+        doc = copy.deepcopy(entrant.doc)
+        doc["reference"] = copy.deepcopy(form["reference"])
+        if ref.t_final is not None:
+            doc.setdefault("sim", {})["t_final"] = ref.t_final
+        try:
+            if "initial" in form:
+                doc = _set_initial(doc, entrant, form["initial"])
+            return doc, build_scenario(doc, source=entrant.scenario)
+        except ConfigError as exc:
+            why.append(str(exc))
+    return f"no form fits ({'; '.join(why)})"
+
+
+def _set_initial(doc: dict[str, Any], entrant: Entrant, value: Any) -> dict[str, Any]:
+    keys = _role_keys(entrant, "initial")
+    if not keys:
+        raise ConfigError(f"plant '{entrant.plant}' declares no initial coordinates")
+    return apply_overrides(doc, [(f"plant.{keys[0]}", value)])
+
+
+def _role_keys(entrant: Entrant, role: str) -> tuple[str, ...]:
+    from neurotrack.registry import lookup
+
+    return tuple(lookup("plant", entrant.plant).uncertain_keys.get(role, ()))
+
+
+def cell_rng(league_seed: int, entrant: Entrant, reference: str, condition: str, seed: int) -> np.random.Generator:
+    key = hashlib.sha256(f"{entrant.name}|{reference}|{condition}".encode()).digest()
+    return np.random.default_rng([league_seed, int.from_bytes(key[:4], "little"), seed])
+
+
+def cell_overrides(entrant: Entrant, base: Scenario, cond: Condition, seeded: Condition, peaks: Peaks,
+                   rng: np.random.Generator) -> tuple[list[tuple[str, Any]], list[str]]:
+    """The overrides of one cell on the placed scenario ``base`` and notes on what of the condition did not
+    apply (a role the plant lacks, a model the law does not have)."""
+    pairs: list[tuple[str, Any]] = []
+    notes: list[str] = []
+    model_keys = set(base.table["controller"].get("model", {}))
+    for change in (*seeded.changes, *cond.changes):
+        keys = _role_keys(entrant, change.role)
+        if change.target == "model":
+            if entrant.oracle:
+                notes.append(f"model.{change.role}: the oracle has no model of its own")
+                continue
+            keys = tuple(k for k in keys if k in model_keys)
+        if not keys:
+            notes.append(f"{change.target}.{change.role}: " + ("the plant has none" if not _role_keys(
+                entrant, change.role) else "the law's model has none"))
+            continue
+        scale = _draw(change.scale, rng)
+        section = "plant" if change.target == "truth" else "controller.model"
+        for key in keys:
+            nominal = np.asarray(table_get(base.table, f"plant.{key}" if change.target == "truth"
+                                           else f"controller.model.{key}"), float)
+            value = _changed(nominal, change, scale, rng, peaks)
+            pairs.append((f"{section}.{key}", value.tolist()))
+    for key, value in cond.sets:
+        pairs.append((key, _draw(value, rng)))
+    return pairs, notes
+
+
+def _changed(nominal: np.ndarray, change: RoleChange, scale: float, rng: np.random.Generator,
+             peaks: Peaks) -> np.ndarray:
+    """nominal × scale + add + add_peak × P, or peak × P (P broadcast to the key's shape: elementwise where it
+    has one entry per force coordinate or input, its largest entry where the key is one number)."""
+    peak = np.asarray(peaks.force if change.role in FORCE_ROLES else peaks.input, float)
+    p = peak if peak.shape == nominal.shape else np.full(nominal.shape, peak.max() if peak.size else 0.0)
+    if change.peak is not None:
+        return change.peak * p
+    add = np.asarray([_draw(change.add, rng) for _ in range(max(nominal.size, 1))], float).reshape(nominal.shape)
+    return nominal * scale + add + change.add_peak * p
+
+
+def _draw(value: Any, rng: np.random.Generator) -> Any:
+    """A number as it is; a distribution's text (``choice(0.7, 1.3)``) drawn once."""
+    if isinstance(value, str) and "(" in value:
+        return parse_vary(f"league.value={value}").draw(rng)
+    return value
+
+
+def cell_scenario(doc: dict[str, Any], pairs: list[tuple[str, Any]], where: str) -> Scenario:
+    try:
+        return build_scenario(apply_overrides(doc, pairs), source=where)
+    except ConfigError as exc:
+        raise ConfigError(f"{where}: {exc}") from None

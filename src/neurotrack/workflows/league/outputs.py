@@ -1,0 +1,209 @@
+"""A league's files: ``league.parquet`` (one row per pair × reference × condition × seed: the result-set row and
+the ``league.*`` columns), ``league.md`` (per robot and reference, controllers × conditions), one heatmap PNG per
+robot and ``league.json``. Every number in ``league.md`` is ``stats.cell_table`` of ``league.parquet``,
+formatted by ``fmt_interval`` (a test recomputes them).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from neurotrack.workflows.league.metrics import HEADLINE, METRICS, PREFIX
+from neurotrack.workflows.league.stats import against_best_classical, best_of, cell_table, winners
+from neurotrack.workflows.sweep.store import atomic_write
+
+HEAD = HEADLINE.removeprefix(PREFIX)
+EFFORT = ("error_peak", "settling_time", "iae", "effort_rms", "effort_peak", "saturation", "chattering")
+ORACLE_MARK = " (oracle)"
+
+
+def fmt(x: float) -> str:
+    return "—" if not math.isfinite(x) else f"{x:.3g}"
+
+
+def fmt_interval(rec: Any, metric: str = HEAD) -> str:
+    """A cell as league.md prints it: ``median [low, high]``, or ``diverged k/n``."""
+    if rec["diverged"]:
+        return f"diverged {rec['diverged']}/{rec['n']}"
+    med, lo, hi = rec[f"{metric}.median"], rec[f"{metric}.low"], rec[f"{metric}.high"]
+    return fmt(med) if lo == hi == med or not math.isfinite(med) else f"{fmt(med)} [{fmt(lo)}, {fmt(hi)}]"
+
+
+def write_outputs(out: Path, rows: pd.DataFrame, summary: dict[str, Any], plots: bool = True) -> list[Path]:
+    parquet = out / "league.parquet"
+    table = pa.Table.from_pandas(rows, preserve_index=False)
+    atomic_write(parquet, lambda fh: pq.write_table(table, fh))
+    cells = cell_table(rows)
+    md = out / "league.md"
+    atomic_write(md, lambda fh: fh.write(markdown(cells, summary).encode()))
+    files = [parquet, md]
+    if plots:
+        files += [heatmap(cells, robot, out) for robot in sorted(cells["robot"].unique())]
+    summary = {**summary, "winners": {" | ".join(k): v for k, v in winners(cells).items()}}
+    js = out / "league.json"
+    atomic_write(js, lambda fh: fh.write(json.dumps(summary, indent=2, default=str).encode()))
+    return [*files, js]
+
+
+def markdown(cells: pd.DataFrame, summary: dict[str, Any]) -> str:
+    """The whole league.md."""
+    spec = summary["spec"]
+    lines = ["# League", "", f"`{command_line(spec)}`", "",
+             f"{cells['controller'].nunique()} laws on {cells['robot'].nunique()} robots, "
+             f"{len(summary['conditions'])} conditions, references: {', '.join(_ordered(cells, 'reference'))}; "
+             f"{spec['seeds']} seed(s) a cell, {summary['cells']} runs. Each cell: the median over seeds of the steady "
+             "tracking RMS (`league.error_rms_steady`: position in m on the wheeled robots, joint angles in rad on "
+             "the arms) with its bootstrap 95 % interval; **bold** the winner, declared only where its interval "
+             "clears the runner-up's. Gains: the shipped ones (untuned). The oracle is handed the true plant: "
+             "listed for reference, never ranked.", "", "| condition | what it changes |", "| --- | --- |"]
+    lines += [f"| {n} | {a} |" for n, a in summary["conditions"].items()]
+    win = winners(cells)
+    best_n, best_c = best_of(cells, "neural"), best_of(cells, "classical")
+    conds = _ordered(cells, "condition")
+    for plant in _ordered(cells, "robot"):
+        lines += ["", f"## {plant}", ""]
+        pc = cells[cells["robot"] == plant]
+        for ref in _ordered(pc, "reference"):
+            rc = pc[pc["reference"] == ref]
+            lines += ["", f"### {plant} · {ref}", "", "| controller | family | gains | " + " | ".join(conds) + " |",
+                      "| --- | --- | --- |" + " --- |" * len(conds)]
+            for law in _ordered(rc, "controller"):
+                lc = rc[rc["controller"] == law].set_index("condition")
+                fam = lc["family"].iloc[0]
+                texts = []
+                for c in conds:
+                    if c not in lc.index:
+                        texts.append("n/a")
+                        continue
+                    t = fmt_interval(lc.loc[c])
+                    texts.append(f"**{t}**" if win.get((plant, ref, c)) == law else t)
+                name = law + (ORACLE_MARK if fam == "oracle" else "")
+                lines.append(f"| {name} | {fam} | {lc['gains_from'].iloc[0]} | " + " | ".join(texts) + " |")
+            ratio = []
+            for c in conds:
+                n, k = best_n.get((plant, ref, c)), best_c.get((plant, ref, c))
+                ratio.append(f"{k[1] / n[1]:.3g}× ({n[0]} vs {k[0]})" if n and k and n[1] > 0 else "—")
+            lines.append("| best classical ÷ best neural | | | " + " | ".join(ratio) + " |")
+        lines += ["", f"Effort and transient on {plant}, condition nominal (medians):", "",
+                  "| reference | controller | " + " | ".join(EFFORT) + " |", "| --- | --- |" + " --- |" * len(EFFORT)]
+        nom = pc[pc["condition"] == conds[0]]
+        for _, rec in nom.iterrows():
+            lines.append(f"| {rec['reference']} | {rec['controller']} | "
+                         + " | ".join(fmt(rec[f"{m}.median"]) for m in EFFORT) + " |")
+    lines += neural_against_classical(cells)
+    if summary.get("not_applicable"):
+        lines += ["", "## Not applicable", ""]
+        lines += [f"- {k}: {v}" for k, v in sorted(summary["not_applicable"].items())]
+    lines += ["", f"Times: {summary['times_s']['total']:.0f} s in all, of which {summary['times_s']['compile']:.0f} s "
+              f"compiling; {summary['groups_computed']} groups computed, {summary['groups_resumed']} resumed.", ""]
+    return "\n".join(lines)
+
+
+def neural_against_classical(cells: pd.DataFrame) -> list[str]:
+    """Each neural law against the best deployable classical law of each cell: where the network's law helps."""
+    vs = against_best_classical(cells)
+    if not len(vs):
+        return []
+    lines = ["", "## Each neural law against the best classical law", "",
+             "Per robot and reference, each neural law's median steady error ÷ the best deployable classical law's "
+             "in the same cell (below 1: the neural law tracks better), and in how many cells it is better, tied or "
+             "worse (better/worse: the two intervals do not overlap).", "",
+             "| law on robot | reference | " + " | ".join(_ordered(vs, "condition")) + " | better / tie / worse |",
+             "| --- | --- |" + " --- |" * (vs["condition"].nunique() + 1)]
+    for (plant, law, ref), g in vs.groupby(["robot", "controller", "reference"], sort=False):
+        g = g.set_index("condition")
+        texts = [("diverged" if g.loc[c, "verdict"] == "diverged" else f"{g.loc[c, 'ratio']:.3g}×")
+                 if c in g.index else "—" for c in _ordered(vs, "condition")]
+        n = g["verdict"].value_counts()
+        lines.append(f"| {law} on {plant} | {ref} | " + " | ".join(texts)
+                     + f" | {n.get('better', 0)} / {n.get('tie', 0)} / {n.get('worse', 0) + n.get('diverged', 0)} |")
+    return lines
+
+
+def command_line(spec: dict[str, Any]) -> str:
+    parts = ["neurotrack league"]
+    for key, opt in (("plants", "--plants"), ("controllers", "--controllers"), ("conditions", "--conditions"),
+                     ("references", "--references")):
+        if spec.get(key):
+            parts.append(f"{opt} {','.join(spec[key])}")
+    parts += [f"--condition '{c}'" for c in spec.get("user_conditions", ())]
+    parts += [f"--reference '{r}'" for r in spec.get("user_references", ())]
+    parts.append(f"--seeds {spec['seeds']}")
+    if spec.get("seed"):
+        parts.append(f"--seed {spec['seed']}")
+    if spec.get("quick"):
+        parts.append("--quick")
+    return " ".join(parts) + " --out DIR"
+
+
+def _ordered(df: pd.DataFrame, col: str) -> list[str]:
+    return list(dict.fromkeys(df[col].tolist()))
+
+
+def heatmap_name(robot: str) -> str:
+    return f"heatmap-{robot.replace(':', '--')}.png"
+
+
+def heatmap(cells: pd.DataFrame, plant: str, out: Path) -> Path:
+    """Controllers × (reference · condition): log10 of the median steady error over the column's best
+    deployable one (0: the best; grey: diverged or not applicable), each cell annotated with its median."""
+    from neurotrack.results.plotting import plt  # the headless backend, selected there
+
+    pc = cells[cells["robot"] == plant]
+    cols = [(r, c) for r in _ordered(pc, "reference") for c in _ordered(pc, "condition")]
+    laws = _ordered(pc, "controller")
+    grid = np.full((len(laws), len(cols)), np.nan)
+    for j, (r, c) in enumerate(cols):
+        col = pc[(pc["reference"] == r) & (pc["condition"] == c)]
+        ok = col[(col["diverged"] == 0) & (col["family"] != "oracle")][f"{HEAD}.median"]
+        best = ok.min() if len(ok) else math.nan
+        for _, rec in col.iterrows():
+            if rec["diverged"] == 0 and best > 0:
+                grid[laws.index(rec["controller"]), j] = math.log10(rec[f"{HEAD}.median"] / best)
+    fig, ax = plt.subplots(figsize=(1.0 + 0.55 * len(cols), 1.2 + 0.4 * len(laws)))
+    im = ax.imshow(np.ma.masked_invalid(grid), cmap="viridis_r", aspect="auto", vmin=0.0,
+                   vmax=max(1.0, float(np.nanmax(grid)) if np.isfinite(grid).any() else 1.0))
+    ax.set_facecolor("0.8")
+    ax.set_xticks(range(len(cols)), [f"{r} · {c}" for r, c in cols], rotation=60, ha="right", fontsize=7)
+    ax.set_yticks(range(len(laws)), [law + (ORACLE_MARK if (pc[pc["controller"] == law]["family"] == "oracle").any()
+                                            else "") for law in laws], fontsize=7)
+    fig.colorbar(im, ax=ax, label="log10(error / best deployable)")
+    ax.set_title(f"{plant}: steady tracking error", fontsize=9)
+    fig.tight_layout()
+    path = out / heatmap_name(plant)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+__all__ = ["METRICS", "claims", "fmt_interval", "markdown", "write_outputs"]
+
+
+def claims(cells: pd.DataFrame) -> str:
+    """The README's quote of a league: each neural law on each plant against the best deployable classical law of
+    each cell — in how many cells it is better, tied or worse, the median ratio, and the nominal cell on the
+    plant's own reference."""
+    vs = against_best_classical(cells)
+    lines = ["| neural law on robot | cells better / tie / worse than the best classical | median ratio | "
+             "own reference, nominal |", "| --- | --- | --- | --- |"]
+    for (plant, law), g in vs.groupby(["robot", "controller"], sort=True):
+        n = g["verdict"].value_counts()
+        finite = g["ratio"][np.isfinite(g["ratio"])]
+        nom = g[(g["reference"] == "paper") & (g["condition"] == "nominal")]
+        own = (f"{nom['ratio'].iloc[0]:.3g}× vs {nom['classical'].iloc[0]} ({nom['verdict'].iloc[0]})"
+               if len(nom) and np.isfinite(nom["ratio"].iloc[0]) else "diverged" if len(nom) else "—")
+        lines.append(f"| {law} on {plant} | {n.get('better', 0)} / {n.get('tie', 0)} / "
+                     f"{n.get('worse', 0) + n.get('diverged', 0)} of {len(g)} | "
+                     f"{fmt(float(np.median(finite))) if len(finite) else '—'}× | {own} |")
+    lines += ["", "Ratio: the neural law's median steady error ÷ the best classical law's in the same cell (below 1: "
+              "the network's law tracks better); better/worse: the bootstrap intervals do not overlap; a diverged "
+              "run counts as worse. The oracle is not among the classical laws.", ""]
+    return "\n".join(lines)
