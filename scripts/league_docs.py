@@ -1,6 +1,6 @@
 """Run the default league at the shipped gains and write docs/league.md, docs/league/ and the README's quote.
 
-    python scripts/league_docs.py [--out DIR] [--quick]     # DIR: the league's directory, resumed (default
+    python scripts/league_docs.py [--out DIR] [--no-run]    # DIR: the league's directory, resumed (default
                                                             # .league-cache/default)
 
 docs/league.md is the command's league.md under a header naming the command and the commit; docs/league/ keeps
@@ -22,6 +22,33 @@ import pandas as pd
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
+INTRO = """
+## How to read it
+
+- **Robots**: each distinct plant of the bundled scenarios (the two differential drives of the MLP and
+  dynamic-NN papers are two robots), running from its first scenario, which fixes its own reference (`paper`)
+  and the run's settings. **Pairs**: every law that robot's scenario builds with (`neurotrack list --pairs`).
+  **Gains**: the shipped ones — the law's own scenario on that robot where there is one (its paper's), the law's
+  defaults elsewhere. Nothing here is tuned: `--tune` (every pair tuned alike on a training set, judged on held-out
+  conditions) is not built yet, so a law's defaults far from its paper's robot are part of what is measured.
+- **Conditions** (`src/neurotrack/workflows/league/conditions.toml`) are written in the plants' uncertainty roles
+  (`Plant.uncertain_keys`: mass, inertia, gravity, viscous, coulomb, disturbance, limit, initial), so each means
+  the same on every robot; a role a robot lacks is left out and its rows say so (`notes` in `league.parquet`: the
+  arm's point masses have no inertia of their own, Fukao's wheeled robot has no friction, the pendulum no Coulomb
+  friction; `saturation` needs actuator limits, which only the arm and the Mecanum robot declare: elsewhere it is
+  the nominal run). Peaks ("20 % of the peak torque") are the oracle's steady-window peak force and input on the
+  nominal robot and that reference. `wrong-model` moves only what the law's model holds: a law that reads no model
+  is not hurt by a wrong one, and the oracle has none. Every run starts 0.05 (m or rad) off in each coordinate,
+  drawn per seed; the disturbance is the plant's own sinusoid (no steps yet).
+- **References** (`references.toml`): the first form that builds is used (a path on the wheeled robots, joint
+  space on the arm and the pendulum); each runs 40 s.
+- **Cells**: median over seeds of `league.error_rms_steady` (metres of position on the wheeled robots, radians of
+  the joint angles on the arm and the pendulum), bootstrap 95 % interval (scipy.stats, percentile method). Seeds
+  that agree to every digit (a deterministic steady state after the seeded start) give no interval. A cell with a
+  diverged seed reads `diverged k/n` and never wins; **bold** is a winner whose interval clears the runner-up's.
+  `league.parquet` holds every run's full result-set row (each signal's RMS, peak, settling time, IAE, effort
+  RMS and peak, saturation share, chattering), and `league.json` the peaks and what did not apply.
+"""
 BLOCK = re.compile(r"(<!-- league:[^\n]*-->\n)(.*?)(<!-- /league -->)", re.DOTALL)
 
 
@@ -36,11 +63,10 @@ def commit() -> str:
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", type=Path, default=ROOT / ".league-cache" / "default")
-    ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--no-run", action="store_true", help="use DIR as it is (a finished league)")
     args = ap.parse_args()
-    cmd = [sys.executable, "-m", "neurotrack.cli", "league", "--out", str(args.out)] + (["--quick"] if args.quick
-                                                                                          else [])
-    subprocess.run(cmd, check=True)
+    if not args.no_run:
+        subprocess.run([sys.executable, "-m", "neurotrack.cli", "league", "--out", str(args.out)], check=True)
     from neurotrack.workflows.league.outputs import claims
     from neurotrack.workflows.league.stats import cell_table
 
@@ -48,12 +74,17 @@ def main() -> int:
     target.mkdir(exist_ok=True)
     for name in ("league.parquet", "league.json", *[p.name for p in args.out.glob("heatmap-*.png")]):
         shutil.copy2(args.out / name, target / name)
-    body = (args.out / "league.md").read_text()
+    import json
+
+    from neurotrack.workflows.league.outputs import markdown
+
+    rows = pd.read_parquet(target / "league.parquet")
+    body = markdown(cell_table(rows), json.loads((target / "league.json").read_text()))  # = the command's league.md
     header = (f"<!-- made by python scripts/league_docs.py at commit {commit()}: the output of the command below; "
               "every number is recomputed from docs/league/league.parquet by tests/test_docs_league.py -->\n\n")
     images = "\n".join(f"![{p.stem}](league/{p.name})" for p in sorted(target.glob("heatmap-*.png")))
-    (DOCS / "league.md").write_text(header + body + "\n## Heatmaps\n\n" + images + "\n")
-    block = claims(cell_table(pd.read_parquet(target / "league.parquet")))
+    (DOCS / "league.md").write_text(header + body + INTRO + "\n## Heatmaps\n\n" + images + "\n")
+    block = claims(cell_table(rows))
     for path in (ROOT / "README.md", DOCS / "ablations.md"):
         text = path.read_text()
         if BLOCK.search(text) is None:

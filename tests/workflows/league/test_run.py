@@ -123,3 +123,15 @@ def test_bad_input_is_one_line_and_exit_2_and_writes_nothing(args, needle, tmp_p
     lines = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()]
     assert len(lines) == 1 and needle in lines[0], proc.stderr
     assert not out.exists()
+
+
+def test_the_report_renders_a_league_directory(league, tmp_path):
+    pytest.importorskip("plotly")
+    from neurotrack.workflows.report import write_report
+
+    out, _ = league
+    page = write_report(out, tmp_path / "report.html").read_text()
+    cells = cell_table(pd.read_parquet(out / "league.parquet"))
+    assert "two-link-arm" in page and "data:image/png;base64," in page  # its heatmap, inside the page
+    for _, rec in cells.iterrows():
+        assert fmt_interval(rec) in page

@@ -20,6 +20,7 @@ import numpy as np
 
 from neurotrack.description import table_get
 from neurotrack.infra.errors import ConfigError
+from neurotrack.registry import lookup
 from neurotrack.scenarios.loader import Scenario, apply_overrides, build_scenario
 from neurotrack.services.spec import parse_vary
 from neurotrack.workflows.league.catalog import Condition, ReferenceDef, RoleChange
@@ -64,8 +65,6 @@ def _set_initial(doc: dict[str, Any], entrant: Entrant, value: Any) -> dict[str,
 
 
 def _role_keys(entrant: Entrant, role: str) -> tuple[str, ...]:
-    from neurotrack.registry import lookup
-
     return tuple(lookup("plant", entrant.plant).uncertain_keys.get(role, ()))
 
 

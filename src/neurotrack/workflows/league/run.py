@@ -166,17 +166,20 @@ def _group(e: Entrant, ref: ReferenceDef, doc: dict, base: Any, conds: list[Cond
     return g
 
 
-def run_group(g: Group) -> tuple[list[dict[str, Any]], float]:
-    """The rows of a group's cells (batches by compiled structure) and the compile time it took."""
+def run_group(g: Group) -> tuple[list[dict[str, Any]], float, float, float]:
+    """The rows of a group's cells (batches by compiled structure), the compile time and run time it took and
+    the robot-steps it ran."""
     scenarios = g.scenarios()
     by_sig: dict[Any, list[int]] = {}
     for i, sc in enumerate(scenarios):
         by_sig.setdefault(repr(signature(sc)), []).append(i)
     rows: list[dict[str, Any] | None] = [None] * len(g.cells)
-    compile_s = 0.0
+    compile_s = run_s = steps = 0.0
     for idx in by_sig.values():
         results = run_batch([scenarios[i] for i in idx])
         compile_s += max((r.compile_time_s for r in results), default=0.0)
+        run_s += sum(r.wall_time_s for r in results)
+        steps += sum(scenarios[i].loop.sim.t_final / scenarios[i].loop.sim.dt for i in idx)
         for i, r in zip(idx, results, strict=True):
             labels, sc = g.cells[i][0], scenarios[i]
             row = result_row(labels["pair"], r, labels)
@@ -184,7 +187,7 @@ def run_group(g: Group) -> tuple[list[dict[str, Any]], float]:
             row.update(league_columns(row, tuple(sc.loop.plant.coordinate_names), tuple(r.inputs)))
             row["notes"] = "; ".join(g.notes.get(labels["condition"], []))
             rows[i] = row
-    return [r for r in rows if r is not None], compile_s
+    return [r for r in rows if r is not None], compile_s, run_s, steps
 
 
 def _init_worker() -> None:
@@ -250,7 +253,7 @@ def run_league(spec: LeagueSpec, out: str | Path, console: Console | None = None
     t_plan = time.perf_counter() - t0
     out = Path(out)
     store = SweepStore(out)
-    compile_s = 0.0
+    compile_s = run_s = steps = 0.0
     with store.lock():
         frames = {g.name: _done(group_path(out, g), g.key) for g in groups}
         todo = [g for g in groups if frames[g.name] is None]
@@ -258,8 +261,8 @@ def run_league(spec: LeagueSpec, out: str | Path, console: Console | None = None
                    TimeElapsedColumn())
         with Progress(*columns, console=console, transient=False) as progress:
             task = progress.add_task("", total=len(groups), completed=len(groups) - len(todo))
-            for g, (rows, c) in zip(todo, _map(run_group, todo, workers), strict=True):
-                compile_s += c
+            for g, (rows, c, r, n) in zip(todo, _map(run_group, todo, workers), strict=True):
+                compile_s, run_s, steps = compile_s + c, run_s + r, steps + n
                 _write_group(group_path(out, g), g, rows)
                 frames[g.name] = pd.DataFrame(rows)
                 progress.advance(task)
@@ -268,6 +271,7 @@ def run_league(spec: LeagueSpec, out: str | Path, console: Console | None = None
                    "groups_resumed": len(groups) - len(todo), "cells": int(len(rows)),
                    "not_applicable": skipped, "peaks": {k: asdict(v) for k, v in peaks.items()},
                    "conditions": {c.name: c.about for c in conds}, "workers": workers,
+                   "robot_steps": steps, "run_s": run_s,
                    "times_s": {"plan": t_plan, "compile": compile_s, "total": time.perf_counter() - t0}}
         files = write_outputs(out, rows, summary, plots=plots)
     return LeagueOutcome(out, rows, summary, files)
