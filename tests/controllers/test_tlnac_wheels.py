@@ -92,6 +92,21 @@ def test_firmware_gain_limit_cycles_on_the_nominal_motor(runs):
     assert np.all(_speeds(low)[st].std(axis=0) < 0.05)
 
 
+def test_the_firmwares_robust_term_is_erased_by_the_truncation():
+    """E·sign(r) = 0.001 counts never moves the truncated PWM: E = 0 is the same run to the last bit, on the
+    firmware's gains and with the network off, so the controller declares no robust-off ablation."""
+    from neurotrack.results.runner import run_batch
+
+    base = ["sim.t_final=10.0"]
+    for extra in ([], ["controller.gains.Gamma_W=0.0"]):
+        full, no_e = run_batch([load_scenario("mecanum-tlnac-wheels", [*base, *extra]),
+                                load_scenario("mecanum-tlnac-wheels", [*base, *extra, "controller.gains.E=0.0"])])
+        np.testing.assert_array_equal(np.asarray(full.final_state["plant"]), np.asarray(no_e.final_state["plant"]))
+        for i in range(1, 5):
+            np.testing.assert_array_equal(full[f"pwm{i}"], no_e[f"pwm{i}"])
+    assert "robust-off" not in TLNACWheels.ablations
+
+
 # ------------------------------------------------------------- each law, and its mutants, on exact wheels
 LAW_MUTATIONS = (("tlnac-wheels", "W"), ("tlnac-wheels", "V"))
 LAM = 6.0

@@ -159,6 +159,29 @@ def test_full_lyapunov_adds_the_pose_term():
     np.testing.assert_allclose(dv, vp, rtol=1e-12)
 
 
+def test_the_papers_eta_is_gamma_w_eta_times_eta_plus_one():
+    """Eq. (22): τ_NN = (η+1)Wσ − δe_c/‖e_c‖, ẇ_i = −η e_c σ_i. With Ŵ = −(η+1)Wᵀ the law's output and rate are
+    the paper's exactly when Γ_w = η(η+1) (not η, as the docstring once said)."""
+    eta, plant = 3.0, DiffDriveWheels()
+    law = TorqueRBF(Gamma_w=eta * (eta + 1.0), delta=0.0, Gamma=0.0).with_model(plant)
+    y = {"q": jnp.array([0.3, -0.2, 0.4]), "w": jnp.array([1.0, 2.0])}
+    rv = RefView(Circle(radius=RADIUS, period=PERIOD), jnp.zeros(0), jnp.asarray(0.7))
+    W_paper = jnp.array([[0.3, -0.7], [0.5, 0.2]])            # 2 outputs × 2 nodes: d̂ = W σ
+
+    @jax.jit
+    def both():
+        c = {**law.initial_state(y), "W": -(eta + 1.0) * W_paper.T}
+        _, rate, sig = law.step(c, y, rv)
+        e_c = jnp.array([sig["ec_right"], sig["ec_left"]])
+        sigma = law.features(e_c)
+        tau_nn = jnp.array([sig["tau_nn_r"], sig["tau_nn_l"]])
+        return tau_nn, (eta + 1.0) * W_paper @ sigma, rate["W"], -(eta + 1.0) * (-eta * jnp.outer(e_c, sigma)).T
+
+    tau_nn, paper_out, W_dot, paper_rate = both()
+    np.testing.assert_allclose(tau_nn, paper_out, rtol=1e-12)
+    np.testing.assert_allclose(W_dot, paper_rate, rtol=1e-12)
+
+
 def test_initial_estimate_is_a_fraction_of_the_models_parameters_not_the_truths():
     nominal = load_scenario("wmr-torque-rbf")
     heavier_robot = load_scenario("wmr-torque-rbf", ["plant.mass_platform=40"])

@@ -29,6 +29,11 @@ given. The paper's proof assumes that the plant *is* the network up to an error 
 ẇ_per = −w_per (its Hypothesis 1) and drops the cross term (1 + K_i) eᵀw of eq. (25), which vanishes
 only for K_i = −1: on the real pendulum V is recorded, not guaranteed to decrease.
 
+*The model's own dynamics.* With Ŵ ≈ 0 the bracket's −(A + I)(x − x_p) = (λ − 1)(x − x_p) is what the recurrent
+model adds to the PI law: in the actuated rows x_v' = −λ x_v + u is a first-order filter of the law's own output,
+so the term acts as a fixed lag compensator, learned or not. ``network.model_state = false`` (the
+``model-state-off`` ablation) hands the law and eq. (24) the plant's x_p in place of x, which removes it.
+
 ``leakage.*`` (networks/leakage.py) adds σ-, e-modification (‖e‖ as the error) or projection to eq. (24),
 which has none in the paper.
 """
@@ -77,6 +82,9 @@ class RNNPI(LeakageFields, Controller):
     upsilon: float = param(2.0, key="gains.upsilon", check="nonneg", doc="Υ (> 1 in the paper's proof)")
     L_phi: float = param(1.0, key="gains.L_phi", check="nonneg", doc="Lipschitz constant of φ (tanh: 1)")
     ideal_W: Array = param((), key="lyapunov.ideal_W", doc="W* if known: adds ½‖W* − Ŵ‖²/η to V")
+    model_state: bool = param(True, key="network.model_state",
+                              doc="true: the law reads the recurrent model's state x (the paper); false: the "
+                                  "plant's x_p in its place (the model's fixed dynamics removed, an ablation)")
 
     requires = Requires(mechanical=True, fully_actuated=True)
     learned = ("W",)
@@ -85,6 +93,7 @@ class RNNPI(LeakageFields, Controller):
         "network-removed": ("controller.gains.eta=0.0", "controller.network.W0=0.0"),
         "robust-off": ("controller.gains.upsilon=0.0",),
         "baseline": ("controller.gains.eta=0.0", "controller.network.W0=0.0"),
+        "model-state-off": ("controller.network.model_state=false",),   # x := x_p: no lag compensator
     }
 
     @property
@@ -138,9 +147,14 @@ class RNNPI(LeakageFields, Controller):
         q, dq, ddq = desired_motion(ref)
         return jnp.concatenate([q, dq]), jnp.concatenate([dq, ddq])
 
+    def model_x(self, c: dict[str, Array], x_p: Array) -> Array:
+        """The state x the law and eq. (24) read: the recurrent model's, or x_p (``network.model_state``)."""
+        on = jnp.asarray(self.model_state, float)   # a leaf, not a Python branch: both batch in one program
+        return on * c["x"] + (1.0 - on) * x_p
+
     def law(self, c: dict[str, Array], x_p: Array, x_r: Array, f_r: Array) -> Array:
         """u of eq. (29)."""
-        x, W, ie = c["x"], c["W"], c["ie"]
+        x, W, ie = self.model_x(c, x_p), c["W"], c["ie"]
         Kp, Ki = self.gains()
         e = x_p - x_r
         a = -self.lam
@@ -157,7 +171,8 @@ class RNNPI(LeakageFields, Controller):
         e = x_p - x_r
         x = c["x"]
         cdot = {"x": rnn_rate(x, x, u, self.lam, c["W"], actuated_rows(*self.sizes)),
-                "W": self.leaked(self.law_rate("W", rnn_learning(e, x, self.eta)), c["W"], self.eta, norm(e)),
+                "W": self.leaked(self.law_rate("W", rnn_learning(e, self.model_x(c, x_p), self.eta)), c["W"], self.eta,
+                                 norm(e)),
                 "ie": e}
         w_per = x - x_p
         names = (*self.model.coordinate_names, *self.model.velocity_names)

@@ -10,6 +10,11 @@ For each wheel i, with desired speeds from the inverse kinematics of the referen
     Ŵ_i' = Γ_W (Φ̂_i − Φ̂_i' V̂_iᵀ x_i) r_i                           (sec. IV, = eq. 7b per wheel)
     V̂_i' = Γ_V r_i x_i Ŵ_iᵀ Φ̂_i'                                    (eq. 7c; commented out in the firmware)
 
+The E·sign(r_i) term is the firmware's (the paper's per-wheel law has none, and the paper gives no E): at the
+firmware's E = 0.001 counts it moves the output by less than the integer truncation removes, so with
+``firmware.quantize`` it is inert (a run with E = 0 is the same run, to the last bit) and the controller
+declares no ``robust-off`` ablation.
+
 PWM counts become volts as counts·12/254 (254 ≈ the 12 V supply). The firmware's V̂ is fixed at
 [[0.0975, 0.5469, 0.9649], [0.2785, 0.9575, 0.1576]] (rows = the 2 hidden units), the same for all
 wheels; ``network.learn_V = true`` is the paper's version with eq. (7c) learning from that V̂(0).
@@ -66,7 +71,8 @@ class TLNACWheels(LeakageFields, Controller):
     Kp: float = param(150.0, key="gains.Kp", check="nonneg", doc="K_p: firmware ki, counts per rad; Λ = K_p/K_v")
     Gamma_W: float = param(1500.0, key="gains.Gamma_W", check="nonneg", doc="Γ_W (firmware G)")
     Gamma_V: float = param(1500.0, key="gains.Gamma_V", check="nonneg", doc="Γ_V (used with learn_V)")
-    E: float = param(0.001, key="gains.E", check="nonneg", doc="E·sign(r_i), counts (firmware)")
+    E: float = param(0.001, key="gains.E", check="nonneg",
+                     doc="E·sign(r_i), counts (firmware: 0.001, below one count: inert)")
     enabled: bool = option(True, key="network.enabled", doc="false: no network (PI + E·sign)")
     learn_V: bool = option(False, key="network.learn_V", doc="true: eq. (7c) learns V̂ (commented out on the robot)")
     n_hidden: int = option(2, key="network.n_hidden", check="positive", doc="tanh hidden units per wheel")
@@ -91,7 +97,7 @@ class TLNACWheels(LeakageFields, Controller):
     ablations = {
         "learning-off": ("controller.gains.Gamma_W=0.0", "controller.gains.Gamma_V=0.0"),
         "network-removed": ("controller.network.enabled=false",),
-        "robust-off": ("controller.gains.E=0.0",),
+        # no robust-off: E·sign(r_i) = 0.001 counts is erased by the truncation to an integer (module docstring)
         "baseline": ("controller.network.enabled=false",),
     }
 

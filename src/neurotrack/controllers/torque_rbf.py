@@ -9,12 +9,14 @@
 
 With d = W*ᵀφ + ε_d these give, for V = ½e_cᵀMe_c + ½p̃ᵀΓ⁻¹p̃ + ½tr(W̃ᵀΓ_w⁻¹W̃) (p̃ = p̂ − p, W̃ = Ŵ − W*),
 V̇ = −e_cᵀK_De_c − δ‖e_c‖²/(‖e_c‖ + ε) + e_cᵀε_d: the signs the garbled text loses, fixed by this
-Lyapunov argument. The paper's τ_NN = (η+1)Ŵσ with ẇ_i = −η e_c σ_i is this law with
-Γ_w = η. ``network.enabled = false`` removes τ_NN as a whole (the RBF and the δ term), the paper's
-"without τ_NN" run (figs. 7–8); it is a traced leaf, so both runs share one compiled (vmappable)
-program. The controller's model is its geometry (r, b) and the nominal p that p̂(0) is a fraction of
-(``controller.model.*``: the masses and inertias it believes); the true M and C reach it only through
-p̂'s adaptation.
+Lyapunov argument. The paper's τ_NN = (η+1)Wσ − δ e_c/‖e_c‖ with ẇ_i = −η e_c σ_i (eq. 22, w_i node i's
+weights) is this law with the output's weights Ŵ = −(η+1)Wᵀ, whose rate is then η(η+1) φ e_cᵀ: Γ_w = η(η+1),
+not η (the paper gives no η; Γ_w = 50 is η ≈ 6.6, and the paper's plotted weights are −Ŵ/(η+1)).
+``network.enabled = false`` removes τ_NN as a whole (the RBF and the δ term), the paper's "without τ_NN" run
+(figs. 7–8); it is a traced leaf, so both runs share one compiled (vmappable) program.
+The controller's model is its geometry (r, b) and the nominal p that p̂(0) is a fraction of
+(``controller.model.*``: the masses and inertias it believes); the true M and C reach it only through p̂'s
+adaptation.
 
 ``leakage.*`` (networks/leakage.py) adds σ-, e-modification (‖e_c‖ as the error) or projection to the Ŵ law,
 which has none in the paper; p̂'s law is left as it is.
@@ -66,7 +68,7 @@ class TorqueRBF(LeakageFields, Controller):
     Gamma: Array = param(1.0, key="gains.Gamma", check="nonneg",
                          doc="p̂ adaptation Γ = diag(Gamma): scalar or per parameter (not in the paper: chosen)")
     Gamma_w: float = param(50.0, key="gains.Gamma_w", check="nonneg",
-                           doc="RBF weight rate Γ_w (the paper's η, not given: chosen)")
+                           doc="RBF weight rate Γ_w (= η(η+1) of the paper's eq. 22, η not given: chosen)")
     eps: float = param(0.05, key="robust.eps", check="nonneg",
                        doc="boundary layer of e_c/(‖e_c‖+ε), rad/s; ignored when robust.mode = sign")
     robust_mode: str = option("boundary", key="robust.mode", choices=("boundary", "sign"),

@@ -2,7 +2,7 @@
 
     φ_j(s) = exp(−‖s − c_j‖² / λ_j²),   j = 1..n                # Gaussian hidden layer
     d̂ = Ŵᵀ φ(s),   Ŵ ∈ R^{n×m}                                  # linear output layer, eq. (20)
-    Ŵ' = Γ_w φ(e) eᵀ                                             # weight law (Γ_w = the paper's η)
+    Ŵ' = Γ_w φ(e) eᵀ                                             # weight law (Γ_w = η(η+1) in eq. 22's terms)
 
 Sign: with the error dynamics M ė = … − W̃ᵀφ (the network output enters the torque as −Ŵᵀφ, W̃ = Ŵ − W*),
 the term ½tr(W̃ᵀΓ_w⁻¹W̃) of V has rate tr(W̃ᵀφeᵀ) = eᵀW̃ᵀφ, which cancels the cross term exactly.
