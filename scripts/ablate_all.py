@@ -334,6 +334,12 @@ def convergence_section(img: Path) -> str:
     s_prime = 1.0 / (1.0 + np.exp(-ctrl.slope * np.array([v, w]))) + ctrl.zeta
     g_hat = np.array([dnn["wg_1"][-1], dnn["wg_2"][-1]]) * s_prime
     g_true = 1.0 / np.array([float(truth.mass), float(truth.inertia)])
+    # an open-loop identification phase (the paper's "adequate initial values"): sines excite v, ω over a range
+    ident = timed("dnn 10 s identification", run_scenario, "wmr-dnn-indirect",
+                  ["sim.t_final=10", "controller.identification_time=10.0"])
+    x_id = np.array([ident["v"][-1], ident["omega"][-1]])
+    g_id = (np.array([ident["wg_1"][-1], ident["wg_2"][-1]])
+            * (1.0 / (1.0 + np.exp(-ctrl.slope * x_id)) + ctrl.zeta))
     rbf_cases = {"the scenario (d(t), RBF, δ = 0.5)": [],
                  "d = 0, RBF on": ["plant.disturbance_amp=[0.0, 0.0]"],
                  "d(t), no τ_NN": ["controller.network.enabled=false"],
@@ -396,7 +402,13 @@ def convergence_section(img: Path) -> str:
             "equation per state for two unknowns (a row of W_f and w_g,i). The identifier's input gain there, "
             f"w_g,i S'(x_i) = {g_hat[0]:.3g}, {g_hat[1]:.3g}, is not the truth's M̄⁻¹ = {g_true[0]:.3g}, "
             f"{g_true[1]:.3g} ({g_hat[0] / g_true[0]:.2g}×, {g_hat[1] / g_true[1]:.2g}×): the reference does not "
-            "excite the input gain apart from the drift, and e_id → 0 on a whole family of weights.\n\n"
+            "excite the input gain apart from the drift, and e_id → 0 on a whole family of weights. Excitation "
+            "alone would not fix it: after 10 s of the open-loop identification phase "
+            "(`--set controller.identification_time=10`, sines on both inputs) the input gain is "
+            f"{g_id[0]:.3g}, {g_id[1]:.3g}, no nearer. The network's W_g S'(x) varies with x where the robot's M̄⁻¹ is "
+            "constant, and W_f S(x) is no Coulomb friction: there are no true weights for it to converge to on "
+            "this robot (on `dnn-plant`, the plant that is the network, the tests check the identification "
+            "theorem exactly).\n\n"
             "**Hoang et al.'s p̂ → p** (`neurotrack run wmr-torque-rbf`, and with `plant.disturbance_amp=[0.0, 0.0]` "
             "and/or `controller.network.enabled=false`): the paper claims p̂ → p. Over the whole run the regressor "
             f"is excited in every direction: ∫Y_cᵀY_c dt over 0–50 s has λ_min = {ex[whole][0]:.3g} "

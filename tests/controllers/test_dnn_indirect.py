@@ -59,6 +59,20 @@ def test_wg_never_reaches_zero_and_weights_stay_bounded(run) -> None:
     assert run["proj_removed"].max() > 0.0          # the projection was needed on the way
 
 
+def test_identifier_weights_settle_but_not_on_the_robots_input_gain() -> None:
+    """docs/ablations.md: over 60 s ‖W_f‖ and w_g stop moving (< 0.02 over 50-60 s), on an input gain w_g S'(x) of
+    (0.161, 0.493) where the robot's M̄⁻¹ is (0.086, 0.996): one operating point cannot separate f from g."""
+    r = run_scenario("wmr-dnn-indirect", ["sim.t_final=60"])
+    last = r.t >= 50.0
+    for n in ("norm_Wf", "wg_1", "wg_2"):
+        assert np.ptp(r[n][last]) < 0.02, n
+    assert r["norm_Wf"][-1] == pytest.approx(16.77, abs=0.01)
+    c = load_scenario("wmr-dnn-indirect").loop.controller
+    x = np.array([r["v"][-1], r["omega"][-1]])
+    g = np.array([r["wg_1"][-1], r["wg_2"][-1]]) * np.asarray(sigmoid_biased(x, c.slope, c.zeta))
+    np.testing.assert_allclose(g, [0.161, 0.493], rtol=1e-2)
+
+
 def test_wg0_below_w_min_is_refused() -> None:
     with pytest.raises(ConfigError, match="wg0"):
         load_scenario("wmr-dnn-indirect", ["controller.network.wg0=0.001"])

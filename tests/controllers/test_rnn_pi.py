@@ -51,6 +51,23 @@ def test_scalar_gains_do_not_track_positions(scalar_run) -> None:
     assert W[-1] > 10.0 and W[-1] > 1.5 * W[len(W) // 2]   # Ŵ keeps growing (7.3 at 15 s, 13.3 at 30 s)
 
 
+def test_the_models_fixed_dynamics_do_the_work_the_learning_does_not() -> None:
+    """The lag-compensator ablation (docs/ablations.md): the law reading the plant's x_p in place of the model's x
+    (model-state-off) tracks 6.6×, 4.5× worse (q1, q2); freezing eq. (24) costs 1 %, and 14×, 16× without both."""
+    from neurotrack.results.runner import run_batch
+
+    sets = {"full": [], "learning-off": ["controller.gains.eta=0.0"],
+            "model-state-off": ["controller.network.model_state=false"],
+            "both": ["controller.network.model_state=false", "controller.gains.eta=0.0"]}
+    res = dict(zip(sets, run_batch([load_scenario("pendulum-rnn-pi", s) for s in sets.values()]), strict=True))
+    rms = {k: np.array([r.metrics()["tracking"][q]["rms_steady"] for q in ("q1", "q2")]) for k, r in res.items()}
+    np.testing.assert_allclose(rms["full"], [0.02069, 0.01682], rtol=2e-3)
+    np.testing.assert_allclose(rms["model-state-off"] / rms["full"], [6.56, 4.54], rtol=1e-2)
+    np.testing.assert_allclose(rms["both"] / rms["full"], [14.1, 16.4], rtol=1e-2)
+    assert np.all(rms["learning-off"] / rms["full"] < 1.02)
+    assert "model-state-off" in load_scenario("pendulum-rnn-pi").loop.controller.ablations
+
+
 def test_pd_gains_act_on_positions_in_the_actuated_rows() -> None:
     Kp, Ki = pd_gains(25.0, 10.0, 5.0)
     np.testing.assert_allclose(Kp[2:], jnp.hstack([-25.0 * jnp.eye(2), -10.0 * jnp.eye(2)]))

@@ -107,6 +107,22 @@ def test_the_firmwares_robust_term_is_erased_by_the_truncation():
     assert "robust-off" not in TLNACWheels.ablations
 
 
+def test_no_learning_rate_helps_the_wheels_by_more_than_a_few_per_cent():
+    """docs/ablations.md's Γ_W table on the stable gains (K_v = 12, K_p = 72): the best Γ_W is 0.01, 4 % better
+    than the network off (8.14 against 8.50 cm); 0.1 shakes the wheels by about 1 rad/s, 1 and up break the loop."""
+    from neurotrack.metrics import position_rms_steady
+    from neurotrack.results.runner import run_batch
+
+    Gs = (0.0, 0.01, 0.1, 1.0)
+    res = run_batch([load_scenario("mecanum-tlnac-wheels", ["controller.gains.Kv=12.0", "controller.gains.Kp=72.0",
+                                                            f"controller.gains.Gamma_W={g}"]) for g in Gs])
+    pos = [100 * position_rms_steady(r.metrics()) for r in res]
+    np.testing.assert_allclose(pos[:2], [8.50, 8.14], rtol=5e-3)
+    assert min(pos) == pos[1] and pos[3] > 5 * pos[0]
+    spread = [max(r[f"w{i}"][r.t >= 10.0].std() for i in range(1, 5)) for r in res]
+    assert spread[0] < 0.05 and spread[1] < 0.05 and spread[2] > 0.8
+
+
 # ------------------------------------------------------------- each law, and its mutants, on exact wheels
 LAW_MUTATIONS = (("tlnac-wheels", "W"), ("tlnac-wheels", "V"))
 LAM = 6.0

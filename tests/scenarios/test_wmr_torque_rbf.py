@@ -81,3 +81,25 @@ def test_default_profile_is_the_papers_u_turn():
                     (28.0, 0.5, 0.5 / 1.5), (40.0, 0.5, 0.0),          # on the arc: ω_r = v_r/1.5
                     (47.0, 0.25 * (1 + np.cos(np.pi * 2 / 5)), 0.0)):
         np.testing.assert_allclose(ref.velocity(t), [v, w], atol=1e-12)
+
+
+@pytest.mark.slow
+def test_the_rbfs_contribution_falls_along_delta_and_p_hat_reaches_p_only_without_d_and_rbf():
+    """docs/ablations.md: contribution (Γ_w = 0 / full) 5.4× at δ = 0.1, 4.04× at 0.5, 1.07× at 5.6 (the δ curve);
+    ‖p̂ − p‖/‖p‖ 0.41 at 50 s in the scenario, 0.5 % with d = 0 and τ_NN off (the path excites the regressor)."""
+    from neurotrack.metrics import position_rms_steady
+    from neurotrack.results.runner import run_batch
+    from neurotrack.scenarios import load_scenario
+
+    cells = [(d, g) for d in (0.1, 0.5, 5.623) for g in ([], ["controller.gains.Gamma_w=0.0"])]
+    clean = ["plant.disturbance_amp=[0.0, 0.0]", "controller.network.enabled=false"]
+    scs = [load_scenario("wmr-torque-rbf", [f"controller.gains.delta={d}", *g]) for d, g in cells]
+    res = run_batch([*scs, load_scenario("wmr-torque-rbf", clean)])
+    err = [position_rms_steady(r.metrics()) for r in res[:-1]]
+    np.testing.assert_allclose([err[1] / err[0], err[3] / err[2], err[5] / err[4]], [5.40, 4.04, 1.07], rtol=1e-2)
+    p = np.asarray(scs[0].loop.plant.base_parameters())
+
+    def p_err(r):
+        return np.linalg.norm([r[f"p_hat{i}"][-1] for i in (1, 2, 3)] - p) / np.linalg.norm(p)
+    assert p_err(res[2]) == pytest.approx(0.41, abs=0.01)       # δ = 0.5 with the RBF: the scenario
+    assert p_err(res[-1]) < 0.01

@@ -74,3 +74,15 @@ def test_pose_from_the_log_follows_the_circle():
     rms = np.sqrt(np.mean(err**2, axis=0))
     assert np.all(rms[:2] < 0.15) and rms[2] < 0.15
     assert rms[0] > 1e-2  # … but not the 0.0177 cm of Table II
+
+
+def test_table_ii_is_not_the_logs_dead_reckoning():
+    """The numbers the notes give (mecanum-tlnac-wheels' table_ii): x 7.46 cm, y 4.32 cm, θ 0.059 rad RMS over the
+    log, and no 1 s window below 0.15 cm (x), 0.69 cm (y), where Table II says 0.0177 and 0.0015 cm."""
+    sc = load_scenario("mecanum-tlnac-wheels")
+    log = load_log()
+    err = reference_pose(sc.loop.reference, log.t) - log_pose(log, sc.loop.plant)
+    np.testing.assert_allclose(np.sqrt(np.mean(err**2, axis=0)), [0.0746, 0.0432, 0.0594], rtol=2e-3)
+    n = 10   # 1 s of 0.1 s rows
+    windows = np.sqrt(np.lib.stride_tricks.sliding_window_view(err[:, :2] ** 2, n, axis=0).mean(axis=-1))
+    assert windows[:, 0].min() > 0.0015 and windows[:, 1].min() > 0.0068   # Table II: 1.77e-4, 1.5e-5 m
