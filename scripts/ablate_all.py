@@ -134,7 +134,7 @@ def robust_section(samples: int) -> str:
 
 def ranges() -> str:
     out = ["## Over a range of disturbance sizes\n",
-           "Where the network does not matter, does it start to matter when the plant has more of what it is there "
+           "Where the network does not earn its place, does it start to when the plant has more of what it is there "
            "to compensate? `unmodelled-xK` scales the truth's friction and disturbance amplitudes by K (K = 0: "
            "none).\n"]
     for name, only, why, note in (
@@ -524,7 +524,7 @@ def summary_rows(texts: dict[str, tuple[float, dict | None]]) -> str:
     for name, (r, best) in texts.items():
         verdict = ("the network does the work" if r >= 2 else
                    "the network makes it worse (a negative result, below)" if r < 0.5 else
-                   "the network does not matter (a negative result, below)")
+                   "the learning does not matter (a negative result, below)")
         against = f"{best['ratio']:.3g} ({best['law']})" if best else "–"
         rows += f"| {name} | {r:.3g}× | {verdict} | {against} |\n"
     return rows
