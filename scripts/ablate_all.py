@@ -2,8 +2,10 @@
 
 Runs ``neurotrack ablate`` (the workflow ``neurotrack.workflows.ablate.ablate``, what the command calls) on every
 default scenario at every standard level, the disturbance-size ranges of the scenarios where the network does not
-matter, the per-wheel firmware's learning rate against the robot's log, the RBF's robust gain δ, TLNAC's weights
-over 600 s with each leakage option, and the exact sign law's V growth; prints each table and writes them all.
+matter, the per-wheel firmware's learning rate against the robot's log, the RBF's robust gain δ (a curve), the
+pendulum's recurrent model against gravity, masses and a payload, whether the estimates converge (identifier
+weights, p̂), TLNAC's weights over 600 s with each leakage option, and the exact sign law's V growth; prints each
+table and writes them all.
 
     python scripts/ablate_all.py                      # everything (about 10 min on 2 busy cores)
     python scripts/ablate_all.py --robust 8           # the main tables with 8 drawn robots per cell
@@ -11,7 +13,7 @@ over 600 s with each leakage option, and the exact sign law's V growth; prints e
     python scripts/ablate_all.py --out /tmp/ablations.md
     python scripts/ablate_all.py --only delta,pendulum   # these sections again, the rest kept from the doc
 
-The figures go to docs/img/ablations-*.png (beside --out's folder: ``img/``).
+The figures go to ``img/`` beside --out (docs/img/ablations-*.png by default).
 
 Every number in the document comes from this script; the prose around the tables says what they show and was
 written from them (rerun after a change to a scenario or a law, and read the tables again).
@@ -240,9 +242,11 @@ def wheels_table() -> str:
             "counts; from Γ_W = 10 wheels 1 and 4 are pinned at 254): the robot ran with its network effectively "
             f"off, whatever the log's G column says. In simulation: {said} Small learning rates change the position "
             "error by a few per cent either way and shake the wheels (the speed spread grows with Γ_W), large ones "
-            "break the loop. The desired wheel speeds are constant, so the integral term already cancels what the "
+            "break the loop. On a faster stable loop (K_v = 6, K_p = 225, retuned with Γ_W down to 1e-3: "
+            "[tuning.md](tuning.md)) a small Γ_W does help, 1.4× at the millimetre level. The desired wheel speeds "
+            "are constant, so the integral term already cancels what the "
             "per-wheel friction does at them, and the network, updated by forward Euler at 0.1 s with Γ_W·0.1 counts "
-            "per unit error, has nothing left to learn but can add a discrete-time instability. A negative result: "
+            "per unit error, has little left to learn and can add a discrete-time instability. A negative result: "
             "on this experiment the per-wheel network cannot earn its place; the task-space TLNAC (mecanum-tlnac) "
             "shows what the network does where the PD law cannot supply the damping.\n")
 
@@ -404,7 +408,7 @@ def convergence_section(img: Path) -> str:
             f"{g_true[1]:.3g} ({g_hat[0] / g_true[0]:.2g}×, {g_hat[1] / g_true[1]:.2g}×): the reference does not "
             "excite the input gain apart from the drift, and e_id → 0 on a whole family of weights. Excitation "
             "alone would not fix it: after 10 s of the open-loop identification phase "
-            "(`--set controller.identification_time=10`, sines on both inputs) the input gain is "
+            "(`--set controller.identification_time=10`, sines on both inputs) the input gain at its last state is "
             f"{g_id[0]:.3g}, {g_id[1]:.3g}, no nearer. The network's W_g S'(x) varies with x where the robot's M̄⁻¹ is "
             "constant, and W_f S(x) is no Coulomb friction: there are no true weights for it to converge to on "
             "this robot (on `dnn-plant`, the plant that is the network, the tests check the identification "

@@ -107,15 +107,23 @@ def test_the_firmwares_robust_term_is_erased_by_the_truncation():
     assert "robust-off" not in TLNACWheels.ablations
 
 
-def test_no_learning_rate_helps_the_wheels_by_more_than_a_few_per_cent():
+def test_the_wheels_learning_rate_helps_little_and_only_on_a_stable_loop():
     """docs/ablations.md's Γ_W table on the stable gains (K_v = 12, K_p = 72): the best Γ_W is 0.01, 4 % better
-    than the network off (8.14 against 8.50 cm); 0.1 shakes the wheels by about 1 rad/s, 1 and up break the loop."""
+    than the network off (8.14 against 8.50 cm); 0.1 shakes the wheels by about 1 rad/s, 1 and up break the loop.
+    The retuned gains of docs/tuning.md: the stable loop is what helps, the network adds 1.4× at a millimetre."""
     from neurotrack.metrics import position_rms_steady
     from neurotrack.results.runner import run_batch
 
     Gs = (0.0, 0.01, 0.1, 1.0)
+    retuned = ["controller.gains.Kv=5.989833495176261", "controller.gains.Kp=224.70999894606533"]  # docs/tuning.md
     res = run_batch([load_scenario("mecanum-tlnac-wheels", ["controller.gains.Kv=12.0", "controller.gains.Kp=72.0",
-                                                            f"controller.gains.Gamma_W={g}"]) for g in Gs])
+                                                            f"controller.gains.Gamma_W={g}"]) for g in Gs]
+                    + [load_scenario("mecanum-tlnac-wheels", [*retuned, f"controller.gains.Gamma_W={g}"])
+                       for g in (0.0, 0.01)])
+    res, retuned_runs = res[:4], res[4:]
+    # the retuned loop (K_v = 6, inside the stability bound): 1.47 mm with the network off, 1.07 mm at Γ_W = 0.01
+    np.testing.assert_allclose([1e3 * position_rms_steady(r.metrics()) for r in retuned_runs], [1.468, 1.067],
+                               rtol=1e-2)
     pos = [100 * position_rms_steady(r.metrics()) for r in res]
     np.testing.assert_allclose(pos[:2], [8.50, 8.14], rtol=5e-3)
     assert min(pos) == pos[1] and pos[3] > 5 * pos[0]
