@@ -234,6 +234,7 @@ def wheels_table() -> str:
         return f", {pos[(kv, 0.0)] / pos[(kv, best[kv])]:.3g}× better" if best[kv] else ""
     said = " ".join(f"With K_v = {kv:g} the best Γ_W is {best[kv]:g} ({pos[(kv, best[kv])]:.3g} cm against "
                     f"{pos[(kv, 0.0)]:.3g} cm with the network off{gain(kv)})." for kv, _ in gains)
+    f8_text, f8_said = figure_eight_table()
     return ("## mecanum-tlnac-wheels: the firmware's learning rate against the robot's log\n\n"
             "The sampled firmware (0.1 s) on the nominal motor model at each Γ_W (the log says G = 1500), with the "
             f"firmware's gains and with K_v = 12, K_p = 72 (Λ = 6, inside Jury's bound). The log's own wheel "
@@ -248,7 +249,45 @@ def wheels_table() -> str:
             "per-wheel friction does at them, and the network, updated by forward Euler at 0.1 s with Γ_W·0.1 counts "
             "per unit error, has little left to learn and can add a discrete-time instability. A negative result: "
             "on this experiment the per-wheel network cannot earn its place; the task-space TLNAC (mecanum-tlnac) "
-            "shows what the network does where the PD law cannot supply the damping.\n")
+            "shows what the network does where the PD law cannot supply the damping.\n\n"
+            "**On a path whose wheel speeds change all the time** (the figure-eight, "
+            f"`--set {' --set '.join(FIGURE_EIGHT)}`: a 1 m lemniscate in 30 s at a fixed heading, 60 s, desired "
+            "wheel speeds sweeping −8.4 … 8.4 rad/s; the PWM allowed to go negative, which the firmware's 0…254 "
+            "cannot), steady position RMS (mm) and wheel-speed error RMS (rad/s, the mean over the wheels, "
+            "t ≥ 10 s):\n\n" + f8_text + "\n" + f8_said + "\n")
+
+
+FIGURE_EIGHT = ("reference.kind=lemniscate", "reference.a=1.0", "reference.period=30.0", "reference.heading=fixed",
+                "reference.heading0=0.0", "plant.pose0=[0.0, 0.0, 0.0]", "sim.t_final=60.0",
+                "controller.firmware.pwm_min=-254.0")
+
+
+def figure_eight_table() -> tuple[str, str]:
+    gains = {"25, 150 (firmware)": ("controller.gains.Kv=25.0", "controller.gains.Kp=150.0"),
+             "12, 72": ("controller.gains.Kv=12.0", "controller.gains.Kp=72.0"),
+             "6.0, 225 (retuned, tuning.md)": ("controller.gains.Kv=5.989833495176261",
+                                               "controller.gains.Kp=224.70999894606533")}
+    Gs = (0.0, 0.001, 0.01, 0.1, 1.0, 1500.0)
+    cells = list(itertools.product(gains, Gs))
+    res = timed("figure-eight", run_batch, [load_scenario("mecanum-tlnac-wheels", [*FIGURE_EIGHT, *gains[k],
+                                                                                   f"controller.gains.Gamma_W={g}"])
+                                            for k, g in cells])
+    pos, spd = {}, {}
+    for c, r in zip(cells, res, strict=True):
+        st = r.t >= 10.0
+        e = np.stack([r[f"w{i}"] - r[f"wd{i}"] for i in range(1, 5)], axis=1)[st]
+        pos[c], spd[c] = 1e3 * position_rms_steady(r.metrics()), float(np.sqrt(np.mean(e**2)))
+    head = ("| K_v, K_p | " + " | ".join(f"Γ_W = {g:g}" for g in Gs) + " |\n| --- |" + " ---: |" * len(Gs) + "\n")
+    rows = "".join(f"| {k} | " + " | ".join(f"{pos[(k, g)]:.3g} mm, {spd[(k, g)]:.2g}" for g in Gs) + " |\n"
+                   for k in gains)
+    best = {k: max(pos[(k, 0.0)] / pos[(k, g)] for g in Gs if g > 0) for k in gains}
+    said = ("The network's best contribution (error with Γ_W = 0 / the best Γ_W > 0) is "
+            + ", ".join(f"{b:.3g}× ({k})" for k, b in best.items())
+            + ": where the wheel speeds change all the time the network does not help either. Its input "
+            "x_i = [φ̃_i, φ̃'_i, 1] holds the errors only, not the desired speed or its rate, so what it can learn "
+            "is one more function of the error, not the friction and back-EMF at the wheel's operating point.")
+    print(head + rows)
+    return head + rows, said
 
 
 PENDULUM_LEVELS = {
