@@ -92,6 +92,45 @@ def test_firmware_gain_limit_cycles_on_the_nominal_motor(runs):
     assert np.all(_speeds(low)[st].std(axis=0) < 0.05)
 
 
+def test_the_firmwares_robust_term_is_erased_by_the_truncation():
+    """E·sign(r) = 0.001 counts never moves the truncated PWM: E = 0 is the same run to the last bit, on the
+    firmware's gains and with the network off, so the controller declares no robust-off ablation."""
+    from neurotrack.results.runner import run_batch
+
+    base = ["sim.t_final=10.0"]
+    for extra in ([], ["controller.gains.Gamma_W=0.0"]):
+        full, no_e = run_batch([load_scenario("mecanum-tlnac-wheels", [*base, *extra]),
+                                load_scenario("mecanum-tlnac-wheels", [*base, *extra, "controller.gains.E=0.0"])])
+        np.testing.assert_array_equal(np.asarray(full.final_state["plant"]), np.asarray(no_e.final_state["plant"]))
+        for i in range(1, 5):
+            np.testing.assert_array_equal(full[f"pwm{i}"], no_e[f"pwm{i}"])
+    assert "robust-off" not in TLNACWheels.ablations
+
+
+def test_the_wheels_learning_rate_helps_little_and_only_on_a_stable_loop():
+    """docs/ablations.md's Γ_W table on the stable gains (K_v = 12, K_p = 72): the best Γ_W is 0.01, 4 % better
+    than the network off (8.14 against 8.50 cm); 0.1 shakes the wheels by about 1 rad/s, 1 and up break the loop.
+    The retuned gains of docs/tuning.md: the stable loop is what helps, the network adds 1.4× at a millimetre."""
+    from neurotrack.metrics import position_rms_steady
+    from neurotrack.results.runner import run_batch
+
+    Gs = (0.0, 0.01, 0.1, 1.0)
+    retuned = ["controller.gains.Kv=5.989833495176261", "controller.gains.Kp=224.70999894606533"]  # docs/tuning.md
+    res = run_batch([load_scenario("mecanum-tlnac-wheels", ["controller.gains.Kv=12.0", "controller.gains.Kp=72.0",
+                                                            f"controller.gains.Gamma_W={g}"]) for g in Gs]
+                    + [load_scenario("mecanum-tlnac-wheels", [*retuned, f"controller.gains.Gamma_W={g}"])
+                       for g in (0.0, 0.01)])
+    res, retuned_runs = res[:4], res[4:]
+    # the retuned loop (K_v = 6, inside the stability bound): 1.47 mm with the network off, 1.07 mm at Γ_W = 0.01
+    np.testing.assert_allclose([1e3 * position_rms_steady(r.metrics()) for r in retuned_runs], [1.468, 1.067],
+                               rtol=1e-2)
+    pos = [100 * position_rms_steady(r.metrics()) for r in res]
+    np.testing.assert_allclose(pos[:2], [8.50, 8.14], rtol=5e-3)
+    assert min(pos) == pos[1] and pos[3] > 5 * pos[0]
+    spread = [max(r[f"w{i}"][r.t >= 10.0].std() for i in range(1, 5)) for r in res]
+    assert spread[0] < 0.05 and spread[1] < 0.05 and spread[2] > 0.8
+
+
 # ------------------------------------------------------------- each law, and its mutants, on exact wheels
 LAW_MUTATIONS = (("tlnac-wheels", "W"), ("tlnac-wheels", "V"))
 LAM = 6.0
