@@ -1,5 +1,6 @@
 """``neurotrack league [--plants …] [--controllers …] [--conditions …] [--references …] [--condition NAME:…]
-[--reference NAME:…] [--seeds N] [--quick] [--workers N] --out DIR``: every valid pair × conditions × references × seeds.
+[--reference NAME:…] [--seeds N] [--quick] [--workers N] --out DIR``: every valid pair × conditions × references
+× seeds.
 
 Writes league.parquet, league.md, one heatmap per plant and league.json into DIR; a rerun with the same DIR
 resumes (nothing lost, nothing redone). ``--quick``: the conditions nominal, payload and wrong-model on each

@@ -56,7 +56,8 @@ def _substeps(loop: ClosedLoop, field: Callable[[Array], Callable[[Any, Array], 
 def hold_period(loop: ClosedLoop, s: State, u: Array, k: Array, stage_loop: bool = False) -> State:
     """Plant and reference of ``s`` moved over controller period ``k`` with ``u`` on zero-order hold: the new input
     takes over after a latency (``sim.latency`` plus a random part from ``period_keys``' jitter key, in whole
-    substeps, at most the period), before that the last period's (``s["hold"]``) holds. Returns ``{"plant", "ref", "hold": u}``; ``stage_loop``: see ``rk4_step``."""
+    substeps, at most the period), before that the last period's (``s["hold"]``) holds. Returns
+    ``{"plant", "ref", "hold": u}``; ``stage_loop``: see ``rk4_step``."""
     sim = loop.sim
     late = sim.latency + jax.random.uniform(period_keys(loop, k)[1]) * sim.jitter
     delay = jnp.floor(jnp.minimum(late, 1.0) * sim.substeps)

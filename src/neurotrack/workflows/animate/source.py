@@ -40,7 +40,8 @@ def detect_kind(directory: str | Path) -> str:
                     "then give DIR)")
         raise ConfigError(f"{directory}: not a directory{hint}")
     has = {p.name for p in d.iterdir()}
-    for kind, markers in (("league", {"league.json", "league.parquet"}), ("replay", {"replay.json"}), ("identify", {"identify.json"}),
+    for kind, markers in (("league", {"league.json", "league.parquet"}), ("replay", {"replay.json"}),
+                          ("identify", {"identify.json"}),
                           ("sweep", {"sweep.json"}), ("tune", {"best.toml"}), ("tune", {"trials.parquet"}),
                           ("ablate", {"ablation.csv"}), ("compare", {"comparison.csv"}), ("compare", {"results.csv"}),
                           ("sweep", {"summary.json", "runs.parquet"}), ("run", {"metrics.json", "timeseries.csv"})):
