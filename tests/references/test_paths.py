@@ -7,12 +7,14 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from neurotrack.references.paths import Circle, Lemniscate, Line
+from neurotrack.references.paths import Circle, Harmonic, Lemniscate, Line
 from neurotrack.references.velocity_profile import VelocityProfile
 from neurotrack.sim.integrate import rk4_step
 
 PATHS = [Line(), Circle(radius=1.5, period=12.0, center=(1.0, -1.0), phase0=0.3),
-         Circle(direction=-1.0, heading="spin", heading_rate=-0.4), Lemniscate(a=2.0, period=20.0)]
+         Circle(direction=-1.0, heading="spin", heading_rate=-0.4), Lemniscate(a=2.0, period=20.0),
+         Harmonic(drift=(0.25, 0.0), cos_amp=((0.0, 0.0), (0.0, 0.0)), sin_amp=((0.3, 0.0), (0.0, 0.5)),
+                  omega=(0.5, 0.3))]
 
 
 @pytest.mark.parametrize("ref", PATHS, ids=lambda r: f"{r.kind}-{r.heading}")
@@ -80,3 +82,22 @@ def test_unit_heading_of_a_reference_at_rest_is_that_of_theta_zero():
     s = Line(velocity=(0.0, 0.0), heading="tangent").sample(jnp.zeros(0), jnp.asarray(1.0))
     assert float(s["pose"][2]) == 0.0
     np.testing.assert_array_equal(s["heading_cs"], [1.0, 0.0])
+
+
+def test_harmonic_paths_are_the_circle_and_the_figure_eight():
+    t = jnp.linspace(0.0, 30.0, 7)
+    circle, c = Circle(radius=1.5, period=20.0), Harmonic(cos_amp=((1.5, 0.0),), sin_amp=((0.0, 1.5),),
+                                                          omega=(2 * np.pi / 20.0,))
+    eight, e = Lemniscate(a=1.0, period=40.0), Harmonic(cos_amp=((0.0, 0.0), (0.0, 0.0)),
+                                                        sin_amp=((1.0, 0.0), (0.0, 0.5)),
+                                                        omega=(2 * np.pi / 40.0, 4 * np.pi / 40.0))
+    for a, b in ((circle, c), (eight, e)):
+        np.testing.assert_allclose(jax.vmap(a.position)(t), jax.vmap(b.position)(t), atol=1e-12)
+
+
+def test_a_harmonic_path_needs_one_row_a_harmonic_in_each():
+    from neurotrack.description import build
+    from neurotrack.infra.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="one row each per harmonic"):
+        build(Harmonic, {"omega": [0.1, 0.2]}, "reference")

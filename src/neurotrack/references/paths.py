@@ -1,4 +1,4 @@
-"""Closed-form planar paths: ``line``, ``circle``, ``lemniscate``, each with exact derivatives.
+"""Closed-form planar paths: ``line``, ``circle``, ``lemniscate``, ``harmonic``, each with exact derivatives.
 
 The sample is the pose q_r = (x_r, y_r, θ_r), the body velocities ν_r = (v_r, ω_r), the world-frame
 pose rate ξ̇_r = (ẋ_r, ẏ_r, θ̇_r) (``pose_rate``) and the unit heading (cos θ_r, sin θ_r)
@@ -123,3 +123,34 @@ class Lemniscate(PlanarPath):
         phi = 2.0 * jnp.pi * t / self.period
         c, s = cos_sin(phi)
         return jnp.asarray(self.center) + self.a * jnp.stack([s, s * c])
+
+
+@register("reference", "harmonic")
+@system
+class Harmonic(PlanarPath):
+    """A drift plus a sum of harmonics, p(t) = center + drift·t + Σ_k (a_k cos ω_k t + b_k sin ω_k t), a_k, b_k ∈ ℝ².
+
+    One class, one compiled program, for many paths of one size: a circle (one harmonic, a = (R, 0), b = (0, R)),
+    a figure-eight of Gerono (b_1 = (a, 0) at ω, b_2 = (0, a/2) at 2ω), a straight line (no harmonic, or zero
+    ones), a path whose speed changes all the time (a drift and harmonics at two frequencies). ``neurotrack
+    league`` writes its path references this way so that a pair compiles them once."""
+
+    center: Array = param((0.0, 0.0), shape=(2,), doc="position of the mean at t = 0, m")
+    drift: Array = param((0.0, 0.0), shape=(2,), doc="constant world-frame velocity, m/s")
+    cos_amp: Array = param(((1.0, 0.0),), shape=(-1, 2), doc="a_k, one row a harmonic, m")
+    sin_amp: Array = param(((0.0, 1.0),), shape=(-1, 2), doc="b_k, one row a harmonic, m")
+    omega: Array = param((0.3,), shape=(-1,), check="nonneg", doc="ω_k, rad/s")
+    heading: str = option("tangent", choices=_HEADINGS)
+    heading0: float = param(0.0)
+    heading_rate: float = param(0.0)
+
+    def position(self, t: Array) -> Array:
+        c, s = cos_sin(jnp.asarray(self.omega) * t)
+        return (jnp.asarray(self.center) + jnp.asarray(self.drift) * t
+                + jnp.sum(c[:, None] * jnp.asarray(self.cos_amp) + s[:, None] * jnp.asarray(self.sin_amp), axis=0))
+
+    def validate(self, where: str) -> None:
+        n = {np.shape(self.cos_amp)[0], np.shape(self.sin_amp)[0], np.shape(self.omega)[0]}
+        if len(n) != 1:
+            raise ConfigError(f"{where}: cos_amp, sin_amp and omega need one row each per harmonic, got "
+                              f"{np.shape(self.cos_amp)[0]}, {np.shape(self.sin_amp)[0]}, {np.shape(self.omega)[0]}")

@@ -4,7 +4,7 @@ It is what following the reference takes: the oracle (the computed-torque law ha
 tracks the nominal plant exactly after its transient) is run on the nominal plant, and the peak is the largest
 |force| per force coordinate (``Mechanical.force_names``, the signals it records) and |input| per input over
 the steady window (the last ``sim.steady_fraction`` of the run: the initial transient measures the start, not the
-path). One run per (plant, reference), the same for every law on that plant.
+path). One run per (robot, reference), the same for every law on that robot.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import numpy as np
 from neurotrack.registry import kinds, lookup
 from neurotrack.results.runner import run_batch
 from neurotrack.scenarios.loader import Scenario, apply_overrides, build_scenario
+from neurotrack.services.validate import signature
 from neurotrack.workflows.league.cells import Peaks
 from neurotrack.workflows.league.entrants import Entrant
 
@@ -23,11 +24,19 @@ def oracle_kind() -> str:
     return next(k for k in kinds("controller") if lookup("controller", k).reads_truth)
 
 
-def nominal_peaks(entrant: Entrant, doc: dict) -> Peaks:
-    """The peaks of the plant of ``entrant`` on the reference placed in ``doc`` (any law's document of it)."""
-    oracle_doc = apply_overrides({k: v for k, v in doc.items()}, [("controller.kind", oracle_kind())])
-    sc = build_scenario(oracle_doc, source=f"{entrant.scenario} (nominal peaks)")
-    return peaks_of(sc, run_batch([sc])[0])
+def nominal_peaks(entrant: Entrant, docs: list[dict]) -> list[Peaks]:
+    """The peaks of the plant of ``entrant`` on each reference placed in ``docs`` (any law's documents of it); the
+    references of one compiled structure run as one batch."""
+    scs = [build_scenario(apply_overrides(doc, [("controller.kind", oracle_kind())]),
+                          source=f"{entrant.scenario} (nominal peaks)") for doc in docs]
+    by_sig: dict[str, list[int]] = {}
+    for i, sc in enumerate(scs):
+        by_sig.setdefault(repr(signature(sc)), []).append(i)
+    out: list[Peaks | None] = [None] * len(scs)
+    for idx in by_sig.values():
+        for i, r in zip(idx, run_batch([scs[i] for i in idx]), strict=True):
+            out[i] = peaks_of(scs[i], r)
+    return [p for p in out if p is not None]
 
 
 def peaks_of(sc: Scenario, result) -> Peaks:  # noqa: ANN001 - a Result

@@ -1,7 +1,8 @@
 """Run a league: every valid pair × references × conditions × seeds, as batches; resumable; tables and figures.
 
-Work is done per *group*, one pair on one reference: its cells (conditions × seeds) are built, split by compiled
-structure (``sensing`` samples the law: another program) and each part run as one vmapped batch
+Work is done per *group*, one pair on every reference: its cells (references × conditions × seeds) are built,
+split by compiled structure (the paper's reference is the pair's own; the shipped others share one shape;
+``sensing`` samples the law: another program) and each part run as one vmapped batch
 (``results.runner.run_batch``). A group's rows are written, as they finish, to ``OUT/groups/GROUP.parquet``
 (atomically, with a SHA-256 of every cell's resolved scenario in its metadata): a killed league loses only the
 group in flight, and a rerun with the same ``--out`` skips every group whose file is there and whose cells are
@@ -50,7 +51,7 @@ from neurotrack.workflows.sweep.store import SweepStore, atomic_write
 QUICK_CONDITIONS = ("nominal", "payload", "wrong-model")
 QUICK_REFERENCES = (PAPER,)
 GROUP_KEY = b"neurotrack.league.group"
-ROW_VERSION = "league-rows/1"  # bump when the rows of a group are computed differently
+ROW_VERSION = "league-rows/2"  # bump when the rows of a group are computed differently
 
 
 @dataclass(frozen=True)
@@ -97,22 +98,23 @@ def resolve(spec: LeagueSpec) -> tuple[Catalog, list[Condition], list[ReferenceD
 
 @dataclass
 class Group:
-    """One pair on one reference: its cells as (row labels, overrides) on the placed document, and the key of
-    its file (plain data: a worker process builds and runs it)."""
+    """One pair on every reference: its cells as (row labels, overrides) on the reference's placed document, and
+    the key of its file (plain data: a worker process builds and runs it). A pair's cells run together, so that
+    the references of one shape (every shipped one but the paper's) share one compiled program."""
 
     entrant: Entrant
-    reference: str
-    doc: dict[str, Any]
+    docs: dict[str, dict[str, Any]]           # reference -> the pair's document on it
     cells: list[tuple[dict[str, Any], list[tuple[str, Any]]]]
     notes: dict[str, list[str]]               # condition -> what of it did not apply
     key: str = ""
 
     @property
     def name(self) -> str:
-        return f"{self.entrant.robot.replace(':', '-')}--{self.entrant.controller}--{self.reference}"
+        return f"{self.entrant.robot.replace(':', '-')}--{self.entrant.controller}"
 
     def scenarios(self) -> list[Any]:
-        return [cell_scenario(self.doc, pairs, f"{self.entrant.name} on {self.reference} under {labels['condition']}")
+        return [cell_scenario(self.docs[labels["reference"]], pairs,
+                              f"{self.entrant.name} on {labels['reference']} under {labels['condition']}")
                 for labels, pairs in self.cells]
 
 
@@ -124,44 +126,49 @@ def plan(spec: LeagueSpec, workers: int = 1) -> tuple[list[Group], dict[str, str
     cat, conds, refs = resolve(spec)
     players = entrants(list(spec.plants) if spec.plants else None,
                        list(spec.controllers) if spec.controllers else None)
-    placed_ = []
+    placed_: dict[str, list[tuple[ReferenceDef, dict, Any]]] = {}
     skipped: dict[str, str] = {}
-    need: dict[str, tuple[Entrant, dict]] = {}
-    for ref in refs:
-        for e in players:
+    need: dict[str, tuple[Entrant, dict[str, dict]]] = {}   # robot -> (a law on it, {reference: its document})
+    for e in players:
+        for ref in refs:
             got = placed(e, ref)
             if isinstance(got, str):
                 skipped[f"{e.name} on {ref.name}"] = got
                 continue
-            placed_.append((e, ref, *got))
-            need.setdefault(f"{e.robot}|{ref.name}", (e, got[0]))
-    peaks = dict(zip(need, _map(_peaks_job, list(need.values()), workers), strict=True))
-    groups = [_group(e, ref, doc, base, conds, cat.seeded, peaks[f"{e.robot}|{ref.name}"], spec)
-              for e, ref, doc, base in placed_]
+            placed_.setdefault(e.name, []).append((ref, *got))
+            need.setdefault(e.robot, (e, {}))[1].setdefault(ref.name, got[0])
+    jobs = [(e, list(docs.values())) for e, docs in need.values()]
+    peaks = {f"{robot}|{ref}": pk for (robot, (_, docs)), found in zip(need.items(), _map(_peaks_job, jobs, workers),
+                                                                        strict=True)
+             for ref, pk in zip(docs, found, strict=True)}
+    groups = [_group(e, placed_[e.name], conds, cat.seeded, peaks, spec) for e in players if e.name in placed_]
     return groups, skipped, peaks, conds
 
 
-def _peaks_job(job: tuple[Entrant, dict]) -> Peaks:
+def _peaks_job(job: tuple[Entrant, list[dict]]) -> list[Peaks]:
     return nominal_peaks(*job)
 
 
-def _group(e: Entrant, ref: ReferenceDef, doc: dict, base: Any, conds: list[Condition], seeded: Condition,
-           peaks: Peaks, spec: LeagueSpec) -> Group:
-    cells, notes, hashes = [], {}, [table_hash(base), ROW_VERSION]
-    for cond in conds:
-        for s in range(spec.seeds):
-            pairs, why = cell_overrides(e, base, cond, seeded, peaks, cell_rng(spec.seed, e, ref.name, cond.name, s))
-            if any(k == "sim.mode" for k, _ in pairs) or dict(pairs).get("sim.noise_std"):
-                pairs.append(("sim.noise_seed", 1000 * spec.seed + s))
-            if s == 0:  # refused here, before anything runs
-                cell_scenario(doc, pairs, f"{e.name} on {ref.name} under {cond.name}")
-            notes[cond.name] = why
-            labels = {"pair": e.name, "robot": e.robot, "plant": e.plant, "controller": e.controller,
-                      "family": e.family, "gains_from": e.gains_from, "reference": ref.name, "condition": cond.name,
-                      "seed": s}
-            cells.append((labels, pairs))
-    g = Group(e, ref.name, doc, cells, notes)
-    hashes.append(json.dumps([doc, cells], sort_keys=True, default=str))
+def _group(e: Entrant, on: list[tuple[ReferenceDef, dict, Any]], conds: list[Condition], seeded: Condition,
+           peaks: dict[str, Peaks], spec: LeagueSpec) -> Group:
+    cells, notes, hashes = [], {}, [ROW_VERSION]
+    for ref, doc, base in on:
+        hashes.append(table_hash(base))
+        for cond in conds:
+            for s in range(spec.seeds):
+                rng = cell_rng(spec.seed, e, ref.name, cond.name, s)
+                pairs, why = cell_overrides(e, base, cond, seeded, peaks[f"{e.robot}|{ref.name}"], rng)
+                if any(k == "sim.mode" for k, _ in pairs) or dict(pairs).get("sim.noise_std"):
+                    pairs.append(("sim.noise_seed", 1000 * spec.seed + s))
+                if s == 0:  # refused here, before anything runs
+                    cell_scenario(doc, pairs, f"{e.name} on {ref.name} under {cond.name}")
+                notes[cond.name] = why
+                labels = {"pair": e.name, "robot": e.robot, "plant": e.plant, "controller": e.controller,
+                          "family": e.family, "gains_from": e.gains_from, "reference": ref.name,
+                          "condition": cond.name, "seed": s}
+                cells.append((labels, pairs))
+    g = Group(e, {ref.name: doc for ref, doc, _ in on}, cells, notes)
+    hashes.append(json.dumps([g.docs, cells], sort_keys=True, default=str))
     g.key = hashlib.sha256(json.dumps(hashes).encode()).hexdigest()
     return g
 
