@@ -1,0 +1,101 @@
+"""The exported C controller (host build, ``ctypes``) closing the sampled loop against the simulated plant for a
+whole run, with the float32 ``ControllerRuntime`` checked beside it at every period.
+
+Each period the C steps on the plant's measurement with its own state and its u drives the plant
+(``sim.period.hold_period``, as the sampled engine moves it); the runtime is handed the C's state before the
+call and steps on the same measurement, so u and the next state compare one period's arithmetic (a whole run's
+trajectories part by float32's rounding on a sensitive law, as the float32 and float64 runtimes do). The records
+are the engine's ``plant_record`` at its record instants (and the last, as ``run_loop`` makes it), so
+``Result.metrics`` applies to the C's own closed loop.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from neurotrack.results.result import Result
+from neurotrack.runtime import ControllerRuntime
+from neurotrack.runtime.state_file import named_leaves
+from neurotrack.scenarios import load_scenario
+from neurotrack.sim.period import hold_period
+from neurotrack.workflows.export.c_build import HostController, build_host
+from neurotrack.workflows.export.to_c import write_c
+
+_hold = jax.jit(hold_period)
+_measure = jax.jit(lambda loop, x: loop.plant.measure(x))
+_initial = jax.jit(lambda loop: loop.initial_state())
+_record = jax.jit(lambda loop, s, t, u: loop.plant_record(s, t, u))
+
+
+def build(name: str, root: Path) -> HostController:
+    """Export ``name`` into ``root/name`` and load its host build."""
+    d = root / name
+    d.mkdir(parents=True, exist_ok=True)
+    write_c(load_scenario(name), d)
+    return HostController(build_host(d), json.loads((d / "export.json").read_text()))
+
+
+def _scaled(err: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """Per period, max |err| / max(1, the channel's largest |value| over the run)."""
+    return np.max(err / np.maximum(1.0, np.max(np.abs(values), axis=0)), axis=1, initial=0.0)
+
+
+def closed_loop(name: str, c: HostController, steps: int | None = None, yardstick: bool = False) -> dict:
+    """``{"u", "state"}``: per period the scaled error of u and the next state, C vs float32 runtime (and
+    ``u64``/``state64``, float64 vs float32 runtime on the same state, with ``yardstick``); ``result``: the C
+    loop's records; ``rc``: the C's return codes."""
+    sc = load_scenario(name, ["sim.precision=float32", "sim.mode=sampled"])
+    rt = ControllerRuntime(sc)
+    rt64 = ControllerRuntime(load_scenario(name, ["sim.mode=sampled"])) if yardstick else None
+    treedef = jax.tree_util.tree_structure(rt.state)
+    loop, sim = rt.loop, rt.loop.sim
+    ts = sim.sample_time
+    per_record = round(sim.record_dt / ts)
+    n = round(sim.t_final / ts) if steps is None else steps
+    c.reset()
+    us, du, ds, du64, ds64, rcs, recs = [], [], [], [], [], [], []
+    flat = lambda d: np.concatenate([np.ravel(v) for v in d.values()])  # noqa: E731
+    with jax.enable_x64(True):
+        s = _initial(loop)
+        for k in range(n + 1):
+            t = np.float32(k * ts)
+            y = rt.layout.flatten(_measure(loop, s["plant"])).astype(np.float32)
+            before = c.state
+            rc, u = c.step(y, t)
+            rcs.append(rc)
+            if k % per_record == 0 or k == n:
+                recs.append(jax.device_get(_record(loop, s, k * ts, jnp.asarray(u, jnp.float64))))
+            if k == n:
+                break
+            tree = jax.tree_util.tree_unflatten(treedef, list(before.values()))
+            rt.state = tree
+            u_rt = rt.step(y, t)
+            after = flat(c.state)
+            after_rt = flat(named_leaves(rt.state))
+            us.append(u_rt)
+            du.append(np.abs(u - u_rt))
+            ds.append(np.abs(after - after_rt))
+            if rt64 is not None:
+                rt64.state = tree
+                du64.append(np.abs(rt64.step(y, t) - u_rt))
+                ds64.append(np.abs(flat(named_leaves(rt64.state)) - after_rt))
+            s = _hold(loop, s, jnp.asarray(u, jnp.float64), jnp.int32(k))
+    signals = {key: np.array([r[key] for r in recs]) for key in recs[0]}
+    plant = loop.plant
+    result = Result(scenario=name, signals=signals, tracked=tuple(plant.tracked_names),
+                    inputs=tuple(plant.input_names), dt=sim.dt, mode=sim.mode, t_final=sim.t_final,
+                    steady_fraction=sim.steady_fraction, input_limits=dict(plant.input_limits()))
+    us_a, states = np.array(us), None
+    out = {"u": _scaled(np.array(du), us_a), "result": result, "rc": np.array(rcs)}
+    states = np.array(ds)
+    out["state"] = np.max(states, axis=1, initial=0.0) if states.size else np.zeros(len(us))
+    if rt64 is not None:
+        out["u64"] = _scaled(np.array(du64), us_a)
+        s64 = np.array(ds64)
+        out["state64"] = np.max(s64, axis=1, initial=0.0) if s64.size else np.zeros(len(us))
+    return out
