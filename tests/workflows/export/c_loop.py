@@ -15,7 +15,6 @@ import json
 from pathlib import Path
 
 import jax
-import jax.numpy as jnp
 import numpy as np
 
 from neurotrack.results.result import Result
@@ -26,10 +25,15 @@ from neurotrack.sim.period import hold_period
 from neurotrack.workflows.export.c_build import HostController, build_host
 from neurotrack.workflows.export.to_c import write_c
 
-_hold = jax.jit(hold_period)
-_measure = jax.jit(lambda loop, x: loop.plant.measure(x))
-_initial = jax.jit(lambda loop: loop.initial_state())
-_record = jax.jit(lambda loop, s, t, u: loop.plant_record(s, t, u))
+
+
+def _programs(loop):
+    """(initial state, measure, hold, record) of ``loop`` jitted with the loop closed over: its parameters are
+    constants of the programs, not arguments flattened and transferred on every call."""
+    with jax.enable_x64(True):
+        return (jax.jit(loop.initial_state)(), jax.jit(loop.plant.measure),
+                jax.jit(lambda s, u, k: hold_period(loop, s, u, k)),
+                jax.jit(lambda s, t, u: loop.plant_record(s, t, u)))
 
 
 def build(name: str, root: Path) -> HostController:
@@ -60,16 +64,16 @@ def closed_loop(name: str, c: HostController, steps: int | None = None, yardstic
     c.reset()
     us, du, ds, du64, ds64, rcs, recs = [], [], [], [], [], [], []
     flat = lambda d: np.concatenate([np.ravel(v) for v in d.values()])  # noqa: E731
+    s, measure, hold, record = _programs(loop)
     with jax.enable_x64(True):
-        s = _initial(loop)
         for k in range(n + 1):
             t = np.float32(k * ts)
-            y = rt.layout.flatten(_measure(loop, s["plant"])).astype(np.float32)
+            y = rt.layout.flatten(measure(s["plant"])).astype(np.float32)
             before = c.state
             rc, u = c.step(y, t)
             rcs.append(rc)
             if k % per_record == 0 or k == n:
-                recs.append(jax.device_get(_record(loop, s, k * ts, jnp.asarray(u, jnp.float64))))
+                recs.append(jax.device_get(record(s, k * ts, u.astype(np.float64))))
             if k == n:
                 break
             tree = jax.tree_util.tree_unflatten(treedef, list(before.values()))
@@ -84,7 +88,7 @@ def closed_loop(name: str, c: HostController, steps: int | None = None, yardstic
                 rt64.state = tree
                 du64.append(np.abs(rt64.step(y, t) - u_rt))
                 ds64.append(np.abs(flat(named_leaves(rt64.state)) - after_rt))
-            s = _hold(loop, s, jnp.asarray(u, jnp.float64), jnp.int32(k))
+            s = hold(s, u.astype(np.float64), np.int32(k))
     signals = {key: np.array([r[key] for r in recs]) for key in recs[0]}
     plant = loop.plant
     result = Result(scenario=name, signals=signals, tracked=tuple(plant.tracked_names),

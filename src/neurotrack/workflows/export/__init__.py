@@ -27,7 +27,7 @@ __all__ = ["FORMATS", "SIDECAR", "ControllerStep", "check_format", "controller_s
 
 def check_format(fmt: str) -> str:
     if fmt not in FORMATS:
-        raise ConfigError(f"--format: {fmt!r} is not one of {', '.join(FORMATS)}")
+        raise ConfigError(f"--format: {fmt!r} is not one of {', '.join(FORMATS)}, c")
     return fmt
 
 
