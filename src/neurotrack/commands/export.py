@@ -39,10 +39,11 @@ def register(app: typer.Typer) -> None:
         overrides = [*(read_set_file(set_file) if set_file is not None else []), *(set_ or [])]
         if format_ == "c":
             from neurotrack.scenarios.loader import load_scenario
-            from neurotrack.workflows.export.to_c import TARGETS, write_c
+            from neurotrack.workflows.export.to_c import TARGETS, check_prefix, write_c
 
             if target not in TARGETS:
                 raise ConfigError(f"--target: {target!r} is not one of {', '.join(TARGETS)}")
+            check_prefix(prefix)
             with output_dir(out) as tmp:
                 info = write_c(load_scenario(name, overrides), tmp, prefix, state, target)
             files = [info["c"]["file"], info["c"]["source"], *info.get("avr", {}).get("files", [])]

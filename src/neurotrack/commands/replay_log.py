@@ -3,6 +3,7 @@ or next to a ROS 2 recording of a Mecanum run (``--log run.mcap``, made by ``neu
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -24,6 +25,11 @@ def print_table(data: dict[str, Any]) -> None:
         table.add_row(*(str(row[k]) if k == "wheel" else f"{row[k]:.3g}" for k, _ in cols))
     console = Console()
     console.print(table)
+    if "chip" in data:
+        ch = data["chip"]
+        fw = ch["firmware"]
+        console.print(f"on the {ch['mcu']} (simavr, 16 MHz): {ch['cycles_per_step_max']} cycles a step at most "
+                      f"({ch['cycles_per_step_max'] / 16e3:.3g} ms), firmware {fw['flash']} B flash, {fw['ram']} B RAM")
     for src, p in data["pose_rms"].items():
         console.print(f"pose RMS, {src}: " + ", ".join(
             f"{n} {v['rms'] * (100 if n != 'theta' else 1):.3g} {'cm' if n != 'theta' else 'rad'}"
@@ -50,6 +56,8 @@ def register(app: typer.Typer) -> None:
         out: Annotated[Path | None, typer.Option(metavar="DIR",
                                                  help="directory for the table, JSON and figures")] = None,
         no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the PNG figures")] = False,
+        chip: Annotated[bool, typer.Option("--chip", help="also replay the log through the law's exported C on a "
+                                           "simulated ATmega328p (avr-gcc, simavr)")] = False,
     ) -> None:
         """Simulate a Mecanum scenario and compare wheel speeds and PWM with the robot's experiment log."""
         from neurotrack.infra.outdir import output_dir
@@ -59,8 +67,12 @@ def register(app: typer.Typer) -> None:
             from neurotrack.infra.extras import require_extra
 
             require_extra("ros", "neurotrack replay-log --log FILE.mcap", ["mcap", "mcap_ros2"])
-        with output_dir(out) as tmp:
-            data = replay(scenario, set_ or [], log)
+        if chip:
+            from neurotrack.workflows.export.chip import require_tools
+
+            require_tools()
+        with output_dir(out) as tmp, tempfile.TemporaryDirectory(prefix="neurotrack-chip-") as chip_dir:
+            data = replay(scenario, set_ or [], log, Path(chip_dir) if chip else None)
             print_table(data)
             if tmp is not None:
                 write_outputs(data, tmp, plots=not no_plots)

@@ -27,11 +27,14 @@ from neurotrack.workflows import explog
 COLUMNS = (("wheel", "wheel"), ("speed_rms_diff", "ω rms sim−log"), ("speed_ss_sim", "ω ss sim"),
            ("speed_ss_log", "ω ss log"), ("rise90_sim", "t90 sim"), ("rise90_log", "t90 log"),
            ("pwm_rms_diff", "PWM rms sim−log"), ("pwm_ss_sim", "PWM ss sim"), ("pwm_ss_log", "PWM ss log"),
-           ("pwm_replay_rms_diff", "PWM rms replay−log"))
+           ("pwm_replay_rms_diff", "PWM rms replay−log"), ("pwm_chip_rms_diff", "PWM rms chip−log"),
+           ("pwm_chip_replay_max_diff", "PWM max |chip−replay|"))
 
 
-def replay(scenario: str, overrides: list[str], log_path: str | None) -> dict[str, Any]:
-    """Run the scenario and compare it with the log; the figures' data and the table as a dict."""
+def replay(scenario: str, overrides: list[str], log_path: str | None, chip: Path | None = None) -> dict[str, Any]:
+    """Run the scenario and compare it with the log; the figures' data and the table as a dict. ``chip``: a
+    directory to export the firmware law's C into and replay the log through it on a simulated ATmega328p
+    (simavr; ``workflows.export.chip``), its PWM beside the logged and the replayed."""
     sc = load_scenario(scenario, overrides)
     plant = sc.loop.plant
     if not plant.log_replay:
@@ -48,11 +51,20 @@ def replay(scenario: str, overrides: list[str], log_path: str | None) -> dict[st
     volts_per_count = float(plant.supply) / explog.PWM_RANGE[1]
     pwm = explog.sim_pwm(res.signals, volts_per_count)
     rows = explog.compare(res.t, speeds, pwm, log, t_steady)
-    replayed = None
+    replayed = on_chip = None
+    if chip is not None and not sc.loop.controller.firmware_replay:
+        raise ConfigError(f"--chip: {sc.loop.controller.kind} is not a per-wheel firmware law")
     if sc.loop.controller.firmware_replay:
         replayed = explog.replay_controller(sc.loop, log)
         for i, row in enumerate(rows):
             row["pwm_replay_rms_diff"] = float(np.sqrt(np.mean((replayed[:, i] - log.pwm[:, i]) ** 2)))
+    if chip is not None:
+        from neurotrack.workflows.export.chip import replay_log_on_chip
+
+        on_chip = replay_log_on_chip(sc, log, chip)
+        for i, row in enumerate(rows):
+            row["pwm_chip_rms_diff"] = float(np.sqrt(np.mean((on_chip["pwm"][:, i] - log.pwm[:, i]) ** 2)))
+            row["pwm_chip_replay_max_diff"] = float(np.max(np.abs(on_chip["pwm"][:, i] - replayed[:, i])))
     ref = explog.reference_pose(sc.loop.reference, log.t)
     pose_log = explog.log_pose(log, plant)
     m = res.metrics()["tracking"]
@@ -62,8 +74,12 @@ def replay(scenario: str, overrides: list[str], log_path: str | None) -> dict[st
             "steady_from_s": t_steady,
             "diverged": res.diverged, "wheels": rows, "pose_rms": pose,
             "log_power_check": explog.shaft_power_check(log, plant, t_steady),
+            **({"chip": {"mcu": on_chip["size"]["mcu"], "firmware": on_chip["firmware"],
+                         "cycles_per_step_max": int(on_chip["cycles"].max()),
+                         "cycles_per_step_mean": float(on_chip["cycles"].mean())}} if on_chip else {}),
             "_plot": {"t_sim": res.t, "speeds_sim": speeds, "pwm_sim": pwm, "t_log": log.t,
-                      "speeds_log": log.speeds, "pwm_log": log.pwm, "pwm_replay": replayed},
+                      "speeds_log": log.speeds, "pwm_log": log.pwm, "pwm_replay": replayed,
+                      "pwm_chip": None if on_chip is None else on_chip["pwm"]},
             "_result": res}
 
 
@@ -82,6 +98,8 @@ def plot_overlay(data: dict[str, Any], path: Path, t_max: float | None = None) -
         b.plot(p["t_log"], p["pwm_log"][:, i], "k-", lw=0.8, label="log")
         if p["pwm_replay"] is not None:
             b.plot(p["t_log"], p["pwm_replay"][:, i], "C2--", lw=0.8, label="controller on logged ω")
+        if p.get("pwm_chip") is not None:
+            b.plot(p["t_log"], p["pwm_chip"][:, i], "C3:", lw=1.0, label="ATmega328p (simavr) on logged ω")
         b.set_ylabel(f"PWM{i + 1} (counts)")
         for ax in (a, b):
             ax.grid(True, alpha=0.3)

@@ -26,7 +26,6 @@ from neurotrack.workflows.export.c_build import HostController, build_host
 from neurotrack.workflows.export.to_c import write_c
 
 
-
 def _programs(loop):
     """(initial state, measure, hold, record) of ``loop`` jitted with the loop closed over: its parameters are
     constants of the programs, not arguments flattened and transferred on every call."""

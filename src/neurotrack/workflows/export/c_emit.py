@@ -7,7 +7,7 @@ itself to an iota: the index map it returns is written as nested loops when it i
 output's and the contracted axes. ``jit`` and ``custom_jvp_call`` are inlined, ``scan`` and ``while`` become C
 loops, ``cond`` an if-chain. Constant arrays sit in flash on an AVR (``PROGMEM``, read through ``<P>LD*``).
 
-What is not emitted raises ``Unsupported`` naming the primitive (``to_c`` turns it into one ConfigError line).
+What is not emitted raises ``UnsupportedError`` naming the primitive (``to_c`` turns it into one ConfigError line).
 Unused equations are dropped first (a dead-code pass per jaxpr), so ``-Wall -Wextra -Werror`` sees no unused
 variables.
 """
@@ -30,7 +30,7 @@ LOADS = {"float32": "F", "int32": "I32", "uint32": "U32", "bool": "U8", "int8": 
 UNROLL = 16  # a non-affine index map of at most this many elements is written out, a longer one is a table
 
 
-class Unsupported(Exception):
+class UnsupportedError(Exception):
     """A primitive (or a use of one) the emitter does not write: ``str(e)`` names it."""
 
 
@@ -88,7 +88,7 @@ def c_literal(value: Any, dtype: str) -> str:
 def _dtype(aval: Any) -> str:
     name = np.dtype(aval.dtype).name
     if name not in CTYPES:
-        raise Unsupported(f"dtype {name}")
+        raise UnsupportedError(f"dtype {name}")
     return name
 
 
@@ -229,7 +229,7 @@ class Emitter:
         if dtype == "float64":
             a, dtype = a.astype(np.float32), "float32"
         if dtype not in CTYPES:
-            raise Unsupported(f"a constant of dtype {dtype}")
+            raise UnsupportedError(f"a constant of dtype {dtype}")
         if a.size == 0:
             return Val(a.shape, dtype, "empty", "")
         if a.size == 1:
@@ -382,7 +382,7 @@ class Emitter:
         if name == "reduce_precision":
             if _dtype(outs[0]) == "float32" and p["exponent_bits"] >= 8 and p["mantissa_bits"] >= 23:
                 return [ins[0]]
-            raise Unsupported(name)
+            raise UnsupportedError(name)
         fmt = self.scalar_op(name, p, _dtype(outs[0]), [x.dtype for x in ins])
         return [self.elementwise(outs[0].shape, _dtype(outs[0]), ins, fmt)]
 
@@ -416,7 +416,7 @@ class Emitter:
             sel = r // big == k
             pos[r[sel] - k * big] = np.nonzero(sel)[0]
             if (pos < 0).any():
-                raise Unsupported(f"{name} that drops part of an operand")
+                raise UnsupportedError(f"{name} that drops part of an operand")
             self.loops([pos.reshape(x.shape), _iota(x.shape)],
                        lambda ix, x=x: f"{self.at(out, ix[0])} = {self.at(x, ix[1])}")
         return [out]
@@ -439,7 +439,7 @@ class Emitter:
             "reduce_or": ("0", lambda a, b: f"{a} = {a} || {b}"),
         }[name]
         if not init:
-            raise Unsupported(f"{name} of {dtype}")
+            raise UnsupportedError(f"{name} of {dtype}")
         if dtype == "float32" and init in ("0", "1"):
             init += ".0f"
         self.loops([_iota(out.shape)], lambda ix: f"{self.at(out, ix[0])} = {init}")
@@ -653,7 +653,7 @@ class Emitter:
         if name in libm and f:
             fn = libm[name]
             return lambda *a: f"{fn}({', '.join(a)})"
-        raise Unsupported(name if f or name in libm else f"{name} on {dtype}")
+        raise UnsupportedError(name if f or name in libm else f"{name} on {dtype}")
 
 
 def _ipow(a: str, y: int, f: bool) -> str:
@@ -672,4 +672,4 @@ def _ipow(a: str, y: int, f: bool) -> str:
 
 
 def _unsupported(name: str) -> Any:
-    raise Unsupported(name)
+    raise UnsupportedError(name)

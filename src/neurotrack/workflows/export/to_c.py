@@ -32,7 +32,7 @@ from neurotrack.scenarios.loader import Scenario
 from neurotrack.sim.closed_loop import ClosedLoop
 from neurotrack.sim.period import control, reference_period
 from neurotrack.sim.simulate import to_precision
-from neurotrack.workflows.export.c_emit import CTYPES, Emitter, Unsupported, Val, c_literal
+from neurotrack.workflows.export.c_emit import CTYPES, Emitter, UnsupportedError, Val, c_literal
 from neurotrack.workflows.export.tensors import nested_list
 
 PRECISION = "float32"
@@ -152,10 +152,15 @@ class CProgram:
     info: dict[str, Any]
 
 
-def emit_c(prog: PeriodProgram, prefix: str = "nt_", initial: dict[str, np.ndarray] | None = None) -> CProgram:
-    """The header and source of ``prog`` with C names prefixed by ``prefix`` (macros by its upper case)."""
+def check_prefix(prefix: str) -> str:
     if not _PREFIX.fullmatch(prefix):
         raise ConfigError(f"--prefix: {prefix!r} is not the start of a C identifier (letters, digits, _)")
+    return prefix
+
+
+def emit_c(prog: PeriodProgram, prefix: str = "nt_", initial: dict[str, np.ndarray] | None = None) -> CProgram:
+    """The header and source of ``prog`` with C names prefixed by ``prefix`` (macros by its upper case)."""
+    check_prefix(prefix)
     p, P = prefix, prefix.upper()
     sc, layout, plant = prog.scenario, prog.layout, prog.loop.plant
     initial = prog.initial if initial is None else initial
@@ -169,7 +174,7 @@ def emit_c(prog: PeriodProgram, prefix: str = "nt_", initial: dict[str, np.ndarr
     args += [Val((ny,), "float32", "array", "y"), Val((), "float32", "scalar", "t")]
     try:
         outs = em.run(prog.closed.jaxpr, prog.closed.consts, args)
-    except Unsupported as e:
+    except UnsupportedError as e:
         raise ConfigError(f"export --format c: {sc.name} ({prog.law}): no C for the operation '{e}'") from None
     em.copy_into(Val((nu,), "float32", "array", "uo"), outs[0])  # type: ignore[arg-type]
     for f, v in zip(prog.fields, outs[1:], strict=True):
@@ -316,10 +321,13 @@ def write_c(sc: Scenario, out_dir: Path, prefix: str = "nt_", state: str | Path 
             target: str = "host") -> dict[str, Any]:
     """Write the header, source (and for ``target="avr"`` the firmware ``main.c`` and Arduino sketch) and
     ``export.json`` into ``out_dir``; the sidecar."""
-    from neurotrack.workflows.export.c_avr import firmware_files
+    from neurotrack.workflows.export.c_avr import check_firmware_law, firmware_files
 
     if target not in TARGETS:
         raise ConfigError(f"--target: {target!r} is not one of {', '.join(TARGETS)}")
+    check_prefix(prefix)
+    if target == "avr":
+        check_firmware_law(sc)
     prog = period_program(sc)
     initial = load_initial(prog, state) if state is not None else None
     c = emit_c(prog, prefix, initial)
@@ -336,3 +344,14 @@ def write_c(sc: Scenario, out_dir: Path, prefix: str = "nt_", state: str | Path 
         info["avr"] = {"files": sorted(files), "mcu": "atmega328p", "f_cpu": 16_000_000}
     (out_dir / "export.json").write_text(json.dumps(info, indent=2))
     return info
+
+
+VARIANT_SUFFIXES = ("-tuned", "-paper-gains", "-scalar-gains")
+
+
+def default_scenarios() -> list[str]:
+    """The bundled scenarios that are no variant of another (``NAME-tuned``, ``NAME-paper-gains``, ...)."""
+    from neurotrack.scenarios.loader import bundled_scenarios
+
+    names = sorted(bundled_scenarios())
+    return [n for n in names if not any(n.endswith(s) and n[:-len(s)] in names for s in VARIANT_SUFFIXES)]
