@@ -51,7 +51,7 @@ def _scaled(err: np.ndarray, values: np.ndarray) -> np.ndarray:
 def closed_loop(name: str, c: HostController, steps: int | None = None, yardstick: bool = False) -> dict:
     """``{"u", "state"}``: per period the scaled error of u and the next state, C vs float32 runtime (and
     ``u64``/``state64``, float64 vs float32 runtime on the same state, with ``yardstick``); ``result``: the C
-    loop's records; ``rc``: the C's return codes."""
+    loop's records; ``rc``, ``y``, ``u_c``: the C's return codes, measurements and inputs."""
     sc = load_scenario(name, ["sim.precision=float32", "sim.mode=sampled"])
     rt = ControllerRuntime(sc)
     rt64 = ControllerRuntime(load_scenario(name, ["sim.mode=sampled"])) if yardstick else None
@@ -61,7 +61,7 @@ def closed_loop(name: str, c: HostController, steps: int | None = None, yardstic
     per_record = round(sim.record_dt / ts)
     n = round(sim.t_final / ts) if steps is None else steps
     c.reset()
-    us, du, ds, du64, ds64, rcs, recs = [], [], [], [], [], [], []
+    us, du, ds, du64, ds64, rcs, recs, ys, ucs = [], [], [], [], [], [], [], [], []
     flat = lambda d: np.concatenate([np.ravel(v) for v in d.values()])  # noqa: E731
     s, measure, hold, record = _programs(loop)
     with jax.enable_x64(True):
@@ -70,6 +70,8 @@ def closed_loop(name: str, c: HostController, steps: int | None = None, yardstic
             y = rt.layout.flatten(measure(s["plant"])).astype(np.float32)
             before = c.state
             rc, u = c.step(y, t)
+            ys.append(y)
+            ucs.append(u)
             rcs.append(rc)
             if k % per_record == 0 or k == n:
                 recs.append(jax.device_get(record(s, k * ts, u.astype(np.float64))))
@@ -94,7 +96,8 @@ def closed_loop(name: str, c: HostController, steps: int | None = None, yardstic
                     inputs=tuple(plant.input_names), dt=sim.dt, mode=sim.mode, t_final=sim.t_final,
                     steady_fraction=sim.steady_fraction, input_limits=dict(plant.input_limits()))
     us_a, states = np.array(us), None
-    out = {"u": _scaled(np.array(du), us_a), "result": result, "rc": np.array(rcs)}
+    out = {"u": _scaled(np.array(du), us_a), "result": result, "rc": np.array(rcs), "y": np.array(ys),
+           "u_c": np.array(ucs)}
     states = np.array(ds)
     out["state"] = np.max(states, axis=1, initial=0.0) if states.size else np.zeros(len(us))
     if rt64 is not None:

@@ -235,6 +235,15 @@ int main(void) {{
         put_u32(cycles);
         put('\\n');
     }}
+    {{  /* the final state, 32-bit words, little-endian, one a line: S word */
+        const uint8_t *b = (const uint8_t *)&state;
+        for (size_t i = 0; i + 4 <= sizeof state; i += 4) {{
+            put('S');
+            put(' ');
+            put_hex((uint32_t)b[i] | (uint32_t)b[i + 1] << 8 | (uint32_t)b[i + 2] << 16 | (uint32_t)b[i + 3] << 24);
+            put('\\n');
+        }}
+    }}
     cli();
     sleep_enable();
     sleep_cpu();
@@ -246,11 +255,14 @@ int main(void) {{
 def parse_replay(text: str, nu: int) -> dict[str, np.ndarray]:
     """``{"rc", "u" (float32, n × nu), "cycles"}`` from the replay program's USART lines."""
     rows = []
-    for line in re.sub(r"\x1b\[[0-9;]*m", "", text).splitlines():
+    clean = "\n".join(ln.strip().rstrip(".") for ln in re.sub(r"\x1b\[[0-9;]*m", "", text).splitlines())
+    for line in clean.splitlines():
         parts = line.strip().rstrip(".").split()
         if len(parts) == nu + 3 and all(x.isdigit() for x in (parts[0], parts[1], parts[-1])):
             rows.append(parts)
     if not rows:
         raise ConfigError(f"simavr: the replay printed no step lines ({text.strip()[:200]!r})")
     u = np.array([[int(x, 16) for x in r[2:2 + nu]] for r in rows], np.uint32).view(np.float32)
-    return {"rc": np.array([int(r[1]) for r in rows]), "u": u, "cycles": np.array([int(r[-1]) for r in rows])}
+    words = np.array([int(ln.split()[1], 16) for ln in clean.splitlines() if ln.startswith("S ")], np.uint32)
+    return {"rc": np.array([int(r[1]) for r in rows]), "u": u, "cycles": np.array([int(r[-1]) for r in rows]),
+            "state_words": words}

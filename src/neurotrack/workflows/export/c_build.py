@@ -86,6 +86,12 @@ class HostController:
         return int(rc), self._u.copy()
 
     @property
+    def state_words(self) -> np.ndarray:
+        """The state struct as little-endian 32-bit words (as the AVR replay prints it)."""
+        raw = bytes(self.s)
+        return np.frombuffer(raw[: len(raw) // 4 * 4], "<u4").copy()
+
+    @property
     def state(self) -> dict[str, np.ndarray]:
         """The C state by the runtime's leaf names (``ctrl.W``, ``ref``), copies."""
         out = {}
