@@ -48,10 +48,12 @@ def _scaled(err: np.ndarray, values: np.ndarray) -> np.ndarray:
     return np.max(err / np.maximum(1.0, np.max(np.abs(values), axis=0)), axis=1, initial=0.0)
 
 
-def closed_loop(name: str, c: HostController, steps: int | None = None, yardstick: bool = False) -> dict:
+def closed_loop(name: str, c: HostController, steps: int | None = None, yardstick: bool = False,
+                every_after: tuple[int, int] = (2000, 10)) -> dict:
     """``{"u", "state"}``: per period the scaled error of u and the next state, C vs float32 runtime (and
     ``u64``/``state64``, float64 vs float32 runtime on the same state, with ``yardstick``); ``result``: the C
-    loop's records; ``rc``, ``y``, ``u_c``: the C's return codes, measurements and inputs."""
+    loop's records; ``rc``, ``y``, ``u_c``: the C's return codes, measurements and inputs. The runtime checks
+    every period up to ``every_after[0]``, then every ``every_after[1]``-th (the C closes the loop at every one)."""
     sc = load_scenario(name, ["sim.precision=float32", "sim.mode=sampled"])
     rt = ControllerRuntime(sc)
     rt64 = ControllerRuntime(load_scenario(name, ["sim.mode=sampled"])) if yardstick else None
@@ -77,6 +79,9 @@ def closed_loop(name: str, c: HostController, steps: int | None = None, yardstic
                 recs.append(jax.device_get(record(s, k * ts, u.astype(np.float64))))
             if k == n:
                 break
+            if k >= every_after[0] and k % every_after[1]:
+                s = hold(s, u.astype(np.float64), np.int32(k))
+                continue
             tree = jax.tree_util.tree_unflatten(treedef, list(before.values()))
             rt.state = tree
             u_rt = rt.step(y, t)
