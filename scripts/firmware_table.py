@@ -79,7 +79,7 @@ def measure(name: str, root: Path) -> dict:
     sources = [d / info["c"]["source"], d / "main.c" if firmware else _bench_main(d, info)]
     for mcu in ("atmega328p", *LARGER):
         probe = c_build.build_avr(sources, d / f"probe-{mcu}.elf", mcu)
-        size = sizes(probe, d, info["prefix"], mcu)
+        size = sizes(probe, d, info["prefix"], mcu, sources)
         row.setdefault("fit", {})[mcu] = size
         if not size["fits"]:
             row.setdefault("misses", []).append((mcu, size))

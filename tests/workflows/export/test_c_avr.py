@@ -2,7 +2,7 @@
 controller, avr-gcc -Os) fits the chip, a step takes well under its 0.1 s period at 16 MHz in simavr, and the
 robot's log replayed through the simulated chip gives the runtime's PWM.
 
-Measured (avr-gcc 5.4, avr-libc 2.0, simavr 1.6): firmware 10.5 KB flash, 144 B static RAM + 84 B (main) +
+Measured (avr-gcc 5.4, avr-libc 2.0, simavr 1.6): firmware 10.5 KB flash, 144 B static RAM + 84-88 B (main) +
 582 B (nt_step) of stack frames; 130,000-143,000 cycles a step (8.9 ms at 16 MHz, 9 % of the period). Over the
 log's 400 periods the chip's u equals the host build's and the float32 runtime's to the bit (0 ulps: the law
 truncates to whole counts before the volts are formed), and its PWM counts equal ``explog.replay_controller``'s

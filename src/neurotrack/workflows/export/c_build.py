@@ -131,10 +131,11 @@ def avr_size(elf: Path) -> dict[str, int]:
     return {"text": text, "data": data, "bss": bss, "flash": text + data, "static_ram": data + bss}
 
 
-def stack_usage(directory: Path, functions: tuple[str, ...]) -> dict[str, int]:
-    """Frame bytes of ``functions`` from gcc's ``-fstack-usage`` files in ``directory``."""
+def stack_usage(directory: Path, functions: tuple[str, ...], sources: list[Path]) -> dict[str, int]:
+    """Frame bytes of ``functions`` from gcc's ``-fstack-usage`` files of ``sources`` (``NAME.su`` in
+    ``directory``, where the build ran)."""
     out: dict[str, int] = {}
-    for su in Path(directory).glob("*.su"):
+    for su in (Path(directory) / f"{Path(src).stem}.su" for src in sources):
         for line in su.read_text().splitlines():
             parts = line.split("\t")
             if len(parts) >= 2:

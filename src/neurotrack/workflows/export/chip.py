@@ -48,10 +48,11 @@ def export_for_chip(sc: Scenario, out_dir: Path, target: str = "avr") -> dict[st
     return write_c(sc, out_dir, target=target)
 
 
-def sizes(elf: Path, directory: Path, prefix: str, mcu: str) -> dict[str, Any]:
-    """Flash, static RAM, stack frames and the RAM they add up to, and whether that fits ``mcu``."""
+def sizes(elf: Path, directory: Path, prefix: str, mcu: str, sources: list[Path]) -> dict[str, Any]:
+    """Flash, static RAM, stack frames (of ``main`` and the step, from ``sources``' ``-fstack-usage`` files) and
+    the RAM they add up to, and whether that fits ``mcu``."""
     s = c_build.avr_size(elf)
-    frames = c_build.stack_usage(directory, ("main", f"{prefix}step"))
+    frames = c_build.stack_usage(directory, ("main", f"{prefix}step"), sources)
     ram = s["static_ram"] + sum(frames.values()) + STACK_MARGIN
     flash_max, ram_max = c_build.CHIPS[mcu]
     return {**s, "frames": frames, "ram": ram, "mcu": mcu, "fits": s["flash"] <= flash_max and ram <= ram_max}
@@ -63,22 +64,22 @@ def run_rows(info: dict[str, Any], directory: Path, rows: np.ndarray, times: np.
     require_tools()
     directory = Path(directory)
     (directory / "replay_main.c").write_text(replay_main(info, rows, times))
-    elf = c_build.build_avr([directory / "replay_main.c", directory / info["c"]["source"]],
-                            directory / f"replay-{mcu}.elf", mcu)
+    sources = [directory / "replay_main.c", directory / info["c"]["source"]]
+    elf = c_build.build_avr(sources, directory / f"replay-{mcu}.elf", mcu)
     out = parse_replay(c_build.simavr(elf, mcu, timeout), len(info["input"]["names"]))
     if len(out["u"]) != len(rows):
         raise ConfigError(f"simavr: {len(out['u'])} of {len(rows)} steps ran on the {mcu} (a crash: the stack "
                           "ran into the data?)")
-    return {**out, "size": sizes(elf, directory, info["prefix"], mcu)}
+    return {**out, "size": sizes(elf, directory, info["prefix"], mcu, sources)}
 
 
 def firmware_size(directory: Path, info: dict[str, Any], mcu: str = "atmega328p") -> dict[str, Any]:
     """Sizes of the shipped ``main.c`` firmware built with the controller."""
     require_tools()
     directory = Path(directory)
-    elf = c_build.build_avr([directory / "main.c", directory / info["c"]["source"]], directory / f"fw-{mcu}.elf",
-                            mcu)
-    return sizes(elf, directory, info["prefix"], mcu)
+    sources = [directory / "main.c", directory / info["c"]["source"]]
+    elf = c_build.build_avr(sources, directory / f"fw-{mcu}.elf", mcu)
+    return sizes(elf, directory, info["prefix"], mcu, sources)
 
 
 def counts(u: np.ndarray, sc: Scenario) -> np.ndarray:
