@@ -6,7 +6,7 @@ import pytest
 
 from neurotrack.infra.errors import ConfigError
 from neurotrack.workflows.league.catalog import ROLES, shipped, user_conditions, user_references
-from neurotrack.workflows.league.run import LeagueSpec, resolve
+from neurotrack.workflows.league.spec import LeagueSpec, resolve
 
 
 def test_the_shipped_catalog_has_the_issues_conditions_and_references():

@@ -4,6 +4,8 @@ where it is clear. Conditions and references ship as TOML (``conditions.toml``, 
 the plants' uncertainty roles, so that each means the same on every plant.
 """
 
-from neurotrack.workflows.league.run import LeagueOutcome, LeagueSpec, plan, resolve, run_league
+from neurotrack.workflows.league.plan import plan
+from neurotrack.workflows.league.run import LeagueOutcome, run_league
+from neurotrack.workflows.league.spec import LeagueSpec, resolve
 
 __all__ = ["LeagueOutcome", "LeagueSpec", "plan", "resolve", "run_league"]

@@ -1,0 +1,95 @@
+"""A league's plan: every pair's cells on every reference, as plain data (a ``Group`` a pair), and the peaks."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import dataclass
+from typing import Any
+
+from neurotrack.services.manifest import table_hash
+from neurotrack.workflows.league.catalog import Condition, ReferenceDef
+from neurotrack.workflows.league.cells import Peaks, cell_overrides, cell_rng, cell_scenario, placed
+from neurotrack.workflows.league.entrants import Entrant, entrants
+from neurotrack.workflows.league.peaks import nominal_peaks
+from neurotrack.workflows.league.pool import map_jobs
+from neurotrack.workflows.league.spec import LeagueSpec, resolve
+
+ROW_VERSION = "league-rows/2"  # bump when the rows of a group are computed differently
+
+
+@dataclass
+class Group:
+    """One pair on every reference: its cells as (row labels, overrides) on the reference's placed document, and
+    the key of its file (plain data: a worker process builds and runs it). A pair's cells run together, so that
+    the references of one shape (every shipped one but the paper's) share one compiled program."""
+
+    entrant: Entrant
+    docs: dict[str, dict[str, Any]]           # reference -> the pair's document on it
+    cells: list[tuple[dict[str, Any], list[tuple[str, Any]]]]
+    notes: dict[str, list[str]]               # condition -> what of it did not apply
+    key: str = ""
+
+    @property
+    def name(self) -> str:
+        return f"{self.entrant.robot.replace(':', '-')}--{self.entrant.controller}"
+
+    def scenarios(self) -> list[Any]:
+        return [cell_scenario(self.docs[labels["reference"]], pairs,
+                              f"{self.entrant.name} on {labels['reference']} under {labels['condition']}")
+                for labels, pairs in self.cells]
+
+
+def plan(spec: LeagueSpec, workers: int = 1) -> tuple[list[Group], dict[str, str], dict[str, Peaks],
+                                                      list[Condition]]:
+    """Every group to run, the (pair, reference) combinations that do not apply (and why), the peaks used.
+    Every cell's overrides are checked here, on one seed per condition: a condition a pair refuses fails the
+    league before anything runs."""
+    cat, conds, refs = resolve(spec)
+    players = entrants(list(spec.plants) if spec.plants else None,
+                       list(spec.controllers) if spec.controllers else None)
+    placed_: dict[str, list[tuple[ReferenceDef, dict, Any]]] = {}
+    skipped: dict[str, str] = {}
+    need: dict[str, tuple[Entrant, dict[str, dict]]] = {}   # robot -> (a law on it, {reference: its document})
+    for e in players:
+        for ref in refs:
+            got = placed(e, ref)
+            if isinstance(got, str):
+                skipped[f"{e.name} on {ref.name}"] = got
+                continue
+            placed_.setdefault(e.name, []).append((ref, *got))
+            need.setdefault(e.robot, (e, {}))[1].setdefault(ref.name, got[0])
+    jobs = [(e, list(docs.values())) for e, docs in need.values()]
+    found = map_jobs(_peaks_job, jobs, workers)
+    peaks = {f"{robot}|{ref}": pk for (robot, (_, docs)), per_ref in zip(need.items(), found, strict=True)
+             for ref, pk in zip(docs, per_ref, strict=True)}
+    groups = [_group(e, placed_[e.name], conds, cat.seeded, peaks, spec) for e in players if e.name in placed_]
+    return groups, skipped, peaks, conds
+
+
+def _peaks_job(job: tuple[Entrant, list[dict]]) -> list[Peaks]:
+    return nominal_peaks(*job)
+
+
+def _group(e: Entrant, on: list[tuple[ReferenceDef, dict, Any]], conds: list[Condition], seeded: Condition,
+           peaks: dict[str, Peaks], spec: LeagueSpec) -> Group:
+    cells, notes, hashes = [], {}, [ROW_VERSION]
+    for ref, doc, base in on:
+        hashes.append(table_hash(base))
+        for cond in conds:
+            for s in range(spec.seeds):
+                rng = cell_rng(spec.seed, e, ref.name, cond.name, s)
+                pairs, why = cell_overrides(e, base, cond, seeded, peaks[f"{e.robot}|{ref.name}"], rng)
+                if any(k == "sim.mode" for k, _ in pairs) or dict(pairs).get("sim.noise_std"):
+                    pairs.append(("sim.noise_seed", 1000 * spec.seed + s))
+                if s == 0:  # refused here, before anything runs
+                    cell_scenario(doc, pairs, f"{e.name} on {ref.name} under {cond.name}")
+                notes[cond.name] = why
+                labels = {"pair": e.name, "robot": e.robot, "plant": e.plant, "controller": e.controller,
+                          "family": e.family, "gains_from": e.gains_from, "reference": ref.name,
+                          "condition": cond.name, "seed": s}
+                cells.append((labels, pairs))
+    g = Group(e, {ref.name: doc for ref, doc, _ in on}, cells, notes)
+    hashes.append(json.dumps([g.docs, cells], sort_keys=True, default=str))
+    g.key = hashlib.sha256(json.dumps(hashes).encode()).hexdigest()
+    return g

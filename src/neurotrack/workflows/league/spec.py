@@ -1,0 +1,53 @@
+"""What a league runs (``LeagueSpec``: the command's selection) and the conditions and references it resolves to."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from neurotrack.infra.errors import ConfigError
+from neurotrack.workflows.league.catalog import (
+    PAPER,
+    Catalog,
+    Condition,
+    ReferenceDef,
+    shipped,
+    user_conditions,
+    user_references,
+)
+
+QUICK_CONDITIONS = ("nominal", "payload", "wrong-model")
+QUICK_REFERENCES = (PAPER,)
+
+
+@dataclass(frozen=True)
+class LeagueSpec:
+    """What a league runs: the command's selection, resolved."""
+
+    plants: tuple[str, ...] | None = None
+    controllers: tuple[str, ...] | None = None
+    conditions: tuple[str, ...] | None = None      # names; None: every shipped one (quick: QUICK_CONDITIONS)
+    references: tuple[str, ...] | None = None
+    user_conditions: tuple[str, ...] = ()          # --condition texts
+    user_references: tuple[str, ...] = ()
+    seeds: int = 3
+    seed: int = 0
+    quick: bool = False
+
+
+def resolve(spec: LeagueSpec) -> tuple[Catalog, list[Condition], list[ReferenceDef]]:
+    """The catalog with the user's additions and the chosen conditions and references, in order."""
+    if spec.seeds < 1:
+        raise ConfigError(f"--seeds: must be at least 1, got {spec.seeds}")
+    cat = shipped()
+    extra_c, extra_r = user_conditions(list(spec.user_conditions)), user_references(list(spec.user_references))
+    conds = {**cat.conditions, **extra_c}
+    refs = {**cat.references, **extra_r}
+    c_names = list(spec.conditions or (QUICK_CONDITIONS if spec.quick else cat.conditions))
+    r_names = list(spec.references or (QUICK_REFERENCES if spec.quick else cat.references))
+    c_names += [n for n in extra_c if n not in c_names]
+    r_names += [n for n in extra_r if n not in r_names]
+    for option, names, known in (("--conditions", c_names, conds), ("--references", r_names, refs)):
+        unknown = [n for n in names if n not in known]
+        if unknown:
+            raise ConfigError(f"{option}: unknown {', '.join(unknown)} (known: {', '.join(known)})")
+    return Catalog(conds, refs, cat.seeded), [conds[n] for n in c_names], [refs[n] for n in r_names]
