@@ -101,3 +101,22 @@ def test_a_harmonic_path_needs_one_row_a_harmonic_in_each():
 
     with pytest.raises(ConfigError, match="one row each per harmonic"):
         build(Harmonic, {"omega": [0.1, 0.2]}, "reference")
+
+
+def test_an_unwrapped_heading_is_the_tangent_made_continuous():
+    ref = Lemniscate(a=1.0, period=20.0, heading="unwrapped")
+    tangent = Lemniscate(a=1.0, period=20.0)
+    dt, ts = 0.01, jnp.arange(2000) * 0.01  # one figure-eight: the tangent wraps where the path heads along −x
+
+    def step(z, t):
+        s = ref.sample(z, t)
+        assert_rate = ref.derivative(z, t) - s["vel"][1]  # the state's rate is the sample's ω
+        return rk4_step(ref.derivative, z, t, dt), (s["pose"][2], assert_rate[0])
+
+    _, (thetas, gap) = jax.lax.scan(step, ref.initial_state(), ts)
+    wrapped = jax.vmap(lambda t: tangent.sample(tangent.initial_state(), t)["pose"][2])(ts)
+    thetas, wrapped = np.asarray(thetas), np.asarray(wrapped)
+    np.testing.assert_allclose(np.asarray(gap), 0.0, atol=1e-12)
+    assert np.max(np.abs(np.diff(wrapped))) > 6.0          # the wrapped tangent jumps by 2π
+    assert np.max(np.abs(np.diff(thetas))) < 0.05          # the unwrapped one does not
+    np.testing.assert_allclose(np.angle(np.exp(1j * (thetas - wrapped))), 0.0, atol=1e-6)

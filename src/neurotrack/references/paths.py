@@ -4,7 +4,8 @@ The sample is the pose q_r = (x_r, y_r, θ_r), the body velocities ν_r = (v_r, 
 pose rate ξ̇_r = (ẋ_r, ẏ_r, θ̇_r) (``pose_rate``) and the unit heading (cos θ_r, sin θ_r)
 (``heading_cs``: for a tangent heading ṗ/|ṗ|, so a controller needs no trigonometry of θ_r). Position
 derivatives come from forward-mode differentiation of p(t), so every kind is exact by construction.
-Heading: ``tangent`` (unicycle-feasible, wrapped), ``fixed`` (heading0) or ``spin``
+Heading: ``tangent`` (unicycle-feasible, wrapped), ``unwrapped`` (the tangent made continuous: integrated from
+its rate as the reference's state, for a robot that tracks θ itself), ``fixed`` (heading0) or ``spin``
 (heading0 + heading_rate·t, continuous: what an omnidirectional robot tracks).
 """
 
@@ -38,13 +39,31 @@ class PlanarPath(Reference):
         (p, pd), (_, pdd) = jax.jvp(p_and_pdot, (t,), (jnp.ones_like(t),))
         return p, pd, pdd
 
+    def _turn_rate(self, pd: Array, pdd: Array) -> Array:
+        """The tangent's rate θ̇ = (ẋÿ − ẏẍ)/|ṗ|²."""
+        return (pd[0] * pdd[1] - pd[1] * pdd[0]) / jnp.maximum(pd[0] ** 2 + pd[1] ** 2, 1e-12)
+
+    def initial_state(self) -> Array:
+        if self.heading != "unwrapped":
+            return jnp.zeros(0)
+        pd = self._derivs(jnp.asarray(0.0))[1]
+        return jnp.atleast_1d(jnp.arctan2(pd[1], pd[0]))
+
+    def derivative(self, z: Array, t: Array) -> Array:
+        if self.heading != "unwrapped":
+            return jnp.zeros_like(z)
+        _, pd, pdd = self._derivs(jnp.asarray(t, dtype=float))
+        return jnp.atleast_1d(self._turn_rate(pd, pdd))
+
     def sample(self, z: Array, t: Array) -> dict[str, Array]:
         t = jnp.asarray(t, dtype=float)
         p, pd, pdd = self._derivs(t)
         speed = jnp.sqrt(pd[0] ** 2 + pd[1] ** 2)
-        if self.heading == "tangent":
-            theta = jnp.arctan2(pd[1], pd[0])
-            omega = (pd[0] * pdd[1] - pd[1] * pdd[0]) / jnp.maximum(speed**2, 1e-12)
+        if self.heading in ("tangent", "unwrapped"):
+            # unwrapped: θ_r = θ_r(0) + ∫θ̇ dt, the reference's state, continuous (a fully actuated robot tracks θ
+            # itself, so a wrapped tangent would be a 2π step a lap)
+            theta = jnp.arctan2(pd[1], pd[0]) if self.heading == "tangent" else z[0]
+            omega = self._turn_rate(pd, pdd)
             moving = speed > 1e-12  # at rest atan2 gives θ_r = 0: heading (1, 0)
             heading_cs = jnp.where(moving, pd / jnp.where(moving, speed, 1.0), jnp.asarray([1.0, 0.0]))
         else:
@@ -62,7 +81,7 @@ class PlanarPath(Reference):
         return {"x_r": pose[0], "y_r": pose[1], "theta_r": pose[2], "v_r": vel[0], "omega_r": vel[1]}
 
 
-_HEADINGS = ("tangent", "fixed", "spin")
+_HEADINGS = ("tangent", "fixed", "spin", "unwrapped")
 
 
 @register("reference", "line")
@@ -80,7 +99,7 @@ class Line(PlanarPath):
         return jnp.asarray(self.start) + jnp.asarray(self.velocity) * t
 
     def validate(self, where: str) -> None:
-        if self.heading == "tangent" and not np.any(np.asarray(self.velocity)):
+        if self.heading in ("tangent", "unwrapped") and not np.any(np.asarray(self.velocity)):
             raise ConfigError(f"{where}.velocity: a tangent heading needs a non-zero velocity")
 
 
