@@ -72,19 +72,24 @@ def main() -> int:
 
     target = DOCS / "league"
     target.mkdir(exist_ok=True)
-    for name in ("league.parquet", "league.json", *[p.name for p in args.out.glob("heatmap-*.png")]):
+    for name in ("league.parquet", "league.json"):
         shutil.copy2(args.out / name, target / name)
     import json
 
-    from neurotrack.workflows.league.outputs import markdown
+    from neurotrack.workflows.league.outputs import heatmap, markdown
 
     rows = pd.read_parquet(target / "league.parquet")
-    body = markdown(cell_table(rows), json.loads((target / "league.json").read_text()))  # = the command's league.md
+    cells = cell_table(rows)
+    for old in target.glob("heatmap-*.png"):
+        old.unlink()
+    for robot in sorted(cells["robot"].unique()):
+        heatmap(cells, robot, target)
+    body = markdown(cells, json.loads((target / "league.json").read_text()))  # = the command's league.md
     header = (f"<!-- made by python scripts/league_docs.py at commit {commit()}: the output of the command below; "
               "every number is recomputed from docs/league/league.parquet by tests/test_docs_league.py -->\n\n")
     images = "\n".join(f"![{p.stem}](league/{p.name})" for p in sorted(target.glob("heatmap-*.png")))
     (DOCS / "league.md").write_text(header + body + INTRO + "\n## Heatmaps\n\n" + images + "\n")
-    block = claims(cell_table(rows))
+    block = claims(cells)
     for path in (ROOT / "README.md", DOCS / "ablations.md"):
         text = path.read_text()
         if BLOCK.search(text) is None:

@@ -23,6 +23,7 @@ from neurotrack.workflows.sweep.store import atomic_write
 HEAD = HEADLINE.removeprefix(PREFIX)
 EFFORT = ("error_peak", "settling_time", "iae", "effort_rms", "effort_peak", "saturation", "chattering")
 ORACLE_MARK = " (oracle)"
+DECADES = 2.0  # the heatmap's colour scale: 100× the best and worse look alike
 
 
 def fmt(x: float) -> str:
@@ -154,7 +155,7 @@ def heatmap_name(robot: str) -> str:
 
 def heatmap(cells: pd.DataFrame, plant: str, out: Path) -> Path:
     """Controllers × (reference · condition): log10 of the median steady error over the column's best
-    deployable one (0: the best; grey: diverged or not applicable), each cell annotated with its median."""
+    deployable one (0, dark: the best; grey: diverged or not applicable), each cell annotated with its median."""
     from neurotrack.results.plotting import plt  # the headless backend, selected there
 
     pc = cells[cells["robot"] == plant]
@@ -168,15 +169,23 @@ def heatmap(cells: pd.DataFrame, plant: str, out: Path) -> Path:
         for _, rec in col.iterrows():
             if rec["diverged"] == 0 and best > 0:
                 grid[laws.index(rec["controller"]), j] = math.log10(rec[f"{HEAD}.median"] / best)
-    fig, ax = plt.subplots(figsize=(1.0 + 0.55 * len(cols), 1.2 + 0.4 * len(laws)))
-    im = ax.imshow(np.ma.masked_invalid(grid), cmap="viridis_r", aspect="auto", vmin=0.0,
-                   vmax=max(1.0, float(np.nanmax(grid)) if np.isfinite(grid).any() else 1.0))
-    ax.set_facecolor("0.8")
+    fig, ax = plt.subplots(figsize=(max(6.0, 2.6 + 0.5 * len(cols)), max(3.0, 1.6 + 0.36 * len(laws))))
+    im = ax.imshow(np.ma.masked_invalid(np.minimum(grid, DECADES)), cmap="viridis", aspect="auto", vmin=0.0,
+                   vmax=DECADES)
+    ax.set_facecolor("0.85")
+    for j, (r, c) in enumerate(cols):  # each cell's median, or why it has none
+        col = pc[(pc["reference"] == r) & (pc["condition"] == c)].set_index("controller")
+        for i, law in enumerate(laws):
+            if law in col.index:
+                rec = col.loc[law]
+                text = "div" if rec["diverged"] else fmt(rec[f"{HEAD}.median"])
+                light = not np.isfinite(grid[i, j]) or grid[i, j] < 0.5 * DECADES
+                ax.text(j, i, text, ha="center", va="center", fontsize=5.5, color="k" if not light else "w")
     ax.set_xticks(range(len(cols)), [f"{r} · {c}" for r, c in cols], rotation=60, ha="right", fontsize=7)
     ax.set_yticks(range(len(laws)), [law + (ORACLE_MARK if (pc[pc["controller"] == law]["family"] == "oracle").any()
                                             else "") for law in laws], fontsize=7)
-    fig.colorbar(im, ax=ax, label="log10(error / best deployable)")
-    ax.set_title(f"{plant}: steady tracking error", fontsize=9)
+    fig.colorbar(im, ax=ax, label="log10(error ÷ best)", fraction=0.03, pad=0.01)
+    ax.set_title(f"{plant}: median steady error (dark: the best deployable law; grey: diverged)", fontsize=8)
     fig.tight_layout()
     path = out / heatmap_name(plant)
     fig.savefig(path, dpi=110)
