@@ -16,6 +16,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from neurotrack.workflows.league.catalog import shipped
 from neurotrack.workflows.league.metrics import HEADLINE, METRICS, PREFIX
 from neurotrack.workflows.league.stats import against_best_classical, best_of, cell_table, winners
 from neurotrack.workflows.sweep.store import atomic_write
@@ -91,8 +92,8 @@ def markdown(cells: pd.DataFrame, summary: dict[str, Any]) -> str:
             ratio = []
             for c in conds:
                 n, k = best_n.get((plant, ref, c)), best_c.get((plant, ref, c))
-                ratio.append(f"{k[1] / n[1]:.3g}× ({n[0]} vs {k[0]})" if n and k and n[1] > 0 else "—")
-            lines.append("| best classical ÷ best neural | | | " + " | ".join(ratio) + " |")
+                ratio.append(f"{n[1] / k[1]:.3g}× ({n[0]} vs {k[0]})" if n and k and k[1] > 0 else "—")
+            lines.append("| best neural ÷ best classical | | | " + " | ".join(ratio) + " |")
         lines += ["", f"Effort and transient on {plant}, condition nominal (medians):", "",
                   "| reference | controller | " + " | ".join(EFFORT) + " |", "| --- | --- |" + " --- |" * len(EFFORT)]
         nom = pc[pc["condition"] == conds[0]]
@@ -103,8 +104,9 @@ def markdown(cells: pd.DataFrame, summary: dict[str, Any]) -> str:
     if summary.get("not_applicable"):
         lines += ["", "## Not applicable", ""]
         lines += [f"- {k}: {v}" for k, v in sorted(summary["not_applicable"].items())]
-    lines += ["", f"Times: {summary['times_s']['total']:.0f} s in all, of which {summary['times_s']['compile']:.0f} s "
-              f"compiling; {summary['groups_computed']} groups computed, {summary['groups_resumed']} resumed.", ""]
+    t, n = summary["times_s"], summary.get("workers", 1)
+    lines += ["", f"Times: {t['total']:.0f} s in all, {t['compile']:.0f} s of it compiling (summed over {n} worker "
+              f"processes); {summary['groups_computed']} groups computed, {summary['groups_resumed']} resumed.", ""]
     return "\n".join(lines)
 
 
@@ -146,7 +148,14 @@ def command_line(spec: dict[str, Any]) -> str:
 
 
 def _ordered(df: pd.DataFrame, col: str) -> list[str]:
-    return list(dict.fromkeys(df[col].tolist()))
+    """The column's values in the catalog's order (conditions and references as shipped, the user's after), else
+    as they come."""
+    seen = list(dict.fromkeys(df[col].tolist()))
+    if col not in ("condition", "reference"):
+        return seen
+    cat = shipped()
+    known = list(cat.conditions if col == "condition" else cat.references)
+    return [n for n in known if n in seen] + [n for n in seen if n not in known]
 
 
 def heatmap_name(robot: str) -> str:
