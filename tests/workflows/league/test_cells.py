@@ -85,3 +85,19 @@ def test_a_reference_form_that_does_not_fit_is_skipped_for_the_next():
     doc, sc = placed(e, shipped().references["circle"])  # the WMR circle is refused, the joint form fits
     assert sc.table["reference"]["kind"] == "joint-sinusoid"
     assert sc.table["sim"]["t_final"] == 40.0  # every shipped reference but the paper's runs 40 s
+
+
+def test_a_peak_in_other_coordinates_is_left_out_and_a_limit_never_loosened():
+    cat = shipped()
+    e = entrants(["mecanum"], ["pid"])[0]
+    doc, base = placed(e, cat.references["paper"])
+    peaks = Peaks(force=(300.0, 300.0, 30.0), input=(5.0, 11.0, 10.0, 6.0))
+    pairs, notes = cell_overrides(e, base, cat.conditions["friction"], cat.seeded, peaks, cell_rng(0, e, "p", "f", 0))
+    coulomb = np.asarray(table_get(base.table, "plant.friction_coulomb"))
+    assert dict(pairs)["plant.friction_coulomb"] == pytest.approx(3 * coulomb)  # per wheel: no force peak added
+    assert any("coulomb: the peak term left out" in n for n in notes)
+    pairs, _ = cell_overrides(e, base, cat.conditions["saturation"], cat.seeded, peaks, cell_rng(0, e, "p", "s", 0))
+    assert dict(pairs)["plant.supply"] == pytest.approx(12.0)  # 1.2 × 11 V would loosen the 12 V supply
+    tight = Peaks(force=peaks.force, input=(2.0, 5.0, 4.0, 3.0))
+    pairs, _ = cell_overrides(e, base, cat.conditions["saturation"], cat.seeded, tight, cell_rng(0, e, "p", "s", 0))
+    assert dict(pairs)["plant.supply"] == pytest.approx(6.0)

@@ -96,23 +96,39 @@ def cell_overrides(entrant: Entrant, base: Scenario, cond: Condition, seeded: Co
         for key in keys:
             nominal = np.asarray(table_get(base.table, f"plant.{key}" if change.target == "truth"
                                            else f"controller.model.{key}"), float)
-            value = _changed(nominal, change, scale, rng, peaks)
+            value, note = _changed(nominal, change, scale, rng, peaks)
             pairs.append((f"{section}.{key}", value.tolist()))
+            if note:
+                notes.append(note)
     for key, value in cond.sets:
         pairs.append((key, _draw(value, rng)))
     return pairs, notes
 
 
 def _changed(nominal: np.ndarray, change: RoleChange, scale: float, rng: np.random.Generator,
-             peaks: Peaks) -> np.ndarray:
-    """nominal × scale + add + add_peak × P, or peak × P (P broadcast to the key's shape: elementwise where it
-    has one entry per force coordinate or input, its largest entry where the key is one number)."""
+             peaks: Peaks) -> tuple[np.ndarray, str | None]:
+    """nominal × scale + add + add_peak × P, or peak × P, and a note when the peak could not apply. P is taken
+    elementwise where the key has one entry per force coordinate or input, as its largest entry where the key is
+    one number; a key of another shape (the Mecanum robot's per-wheel friction: not in its force coordinates)
+    gets no peak term. A limit is never loosened beyond the plant's own."""
     peak = np.asarray(peaks.force if change.role in FORCE_ROLES else peaks.input, float)
-    p = peak if peak.shape == nominal.shape else np.full(nominal.shape, peak.max() if peak.size else 0.0)
+    if peak.shape == nominal.shape:
+        p = peak
+    elif nominal.ndim == 0:
+        p = np.asarray(peak.max() if peak.size else 0.0)
+    else:
+        p = None
+    uses_peak = change.peak is not None or change.add_peak != 0.0
+    note = (f"{change.target}.{change.role}: the peak term left out ({nominal.size} entries, not one a force "
+            f"coordinate or input)") if p is None and uses_peak else None
     if change.peak is not None:
-        return change.peak * p
-    add = np.asarray([_draw(change.add, rng) for _ in range(max(nominal.size, 1))], float).reshape(nominal.shape)
-    return nominal * scale + add + change.add_peak * p
+        value = nominal * 1.0 if p is None else change.peak * p
+    else:
+        add = np.asarray([_draw(change.add, rng) for _ in range(max(nominal.size, 1))], float).reshape(nominal.shape)
+        value = nominal * scale + add + (0.0 if p is None else change.add_peak * p)
+    if change.role == "limit":
+        value = np.minimum(value, nominal)
+    return value, note
 
 
 def _draw(value: Any, rng: np.random.Generator) -> Any:
