@@ -39,7 +39,19 @@ INTRO = """
   the nominal run). Peaks ("20 % of the peak torque") are the oracle's steady-window peak force and input on the
   nominal robot and that reference. `wrong-model` moves only what the law's model holds: a law that reads no model
   is not hurt by a wrong one, and the oracle has none. Every run starts 0.05 (m or rad) off in each coordinate,
-  drawn per seed; the disturbance is the plant's own sinusoid (no steps yet).
+  drawn per seed; the disturbance is the plant's own sinusoid (no steps yet). A peak term applies only to a key
+  in the coordinates it was measured in (the Mecanum robot's per-wheel Coulomb friction gets ×3 alone), and a
+  limit is never looser than the robot's own.
+- **The Mecanum robot runs near its supply**: the paper's path takes 11.1 of its 12 V, and its peak force there
+  (295 N in x and y, the motors' back-EMF included) makes "20 % of the peak" a disturbance no law rejects within
+  12 V: on that path every law, the oracle included (0.44 m), ends about half a metre off. That cell measures the
+  robot, not the laws; on the league's slower paths the same condition costs 5–11 cm.
+- **Times**: the line above is the last run into the league's directory; a first, cold run of the whole league
+  took 1440 s with two worker processes on 2 cores (docs/benchmarks.md), and a rerun resumes every group whose
+  cells did not change.
+- **Add your own**: `--condition heavy:truth.mass.scale=2,truth.inertia.scale=2` (roles) or
+  `--condition noisy:sim.mode=sampled,sim.noise_std=0.01` (any scenario key), and `--reference FILE.toml` with
+  forms in `references.toml`'s format (a path form and a joint form reach every pair).
 - **References** (`references.toml`): the first form that builds is used (a path on the wheeled robots, joint
   space on the arm and the pendulum); each runs 40 s.
 - **Cells**: median over seeds of `league.error_rms_steady` (metres of position on the wheeled robots, radians of
