@@ -53,7 +53,7 @@ INTRO = """
   `--condition noisy:sim.mode=sampled,sim.noise_std=0.01` (any scenario key), and `--reference FILE.toml` with
   forms in `references.toml`'s format (a path form and a joint form reach every pair).
 - **References** (`references.toml`): the first form that builds is used (a path on the wheeled robots, joint
-  space on the arm and the pendulum); each runs 40 s.
+  space on the arm and the pendulum); each runs 40 s, the paper's reference its scenario's own length.
 - **Cells**: median over seeds of `league.error_rms_steady` (metres of position on the wheeled robots, radians of
   the joint angles on the arm and the pendulum), bootstrap 95 % interval (scipy.stats, percentile method). Seeds
   that agree to every digit (a deterministic steady state after the seeded start) give no interval. A cell with a
