@@ -122,19 +122,7 @@ class ControllerRuntime:
         self._set_named(arrays, f"state file {path} (scenario {meta.get('scenario', '?')})")
 
     def _set_named(self, arrays: dict[str, np.ndarray], where: str) -> None:
-        want = state_file.named_leaves(self.state)
-        if set(arrays) != set(want):
-            extra, missing = sorted(set(arrays) - set(want)), sorted(set(want) - set(arrays))
-            raise ConfigError(f"{where}: does not fit this controller (unknown {extra or 'none'}, missing "
-                              f"{missing or 'none'})")
-        leaves = []
-        for name, ref in want.items():
-            a = np.asarray(arrays[name])
-            if a.shape != ref.shape:
-                raise ConfigError(f"{where}: {name} has shape {a.shape}, this controller's is {ref.shape}")
-            if not np.issubdtype(a.dtype, np.number) or not np.all(np.isfinite(a)):
-                raise ConfigError(f"{where}: {name} is not finite numbers")
-            leaves.append(a.astype(ref.dtype))
+        leaves = list(state_file.fitted(arrays, state_file.named_leaves(self.state), where).values())
         self._state_vectors = self._packing.pack_host(leaves)  # in pytree order, as named_leaves gives them
 
     # --- the call --------------------------------------------------------------------------------------------

@@ -64,3 +64,21 @@ def load(path: str | Path) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     except (KeyError, ValueError):
         raise ConfigError(f"state file {path}: not a saved runtime state (no {META})") from None
     return arrays, meta
+
+
+def fitted(arrays: dict[str, Any], want: dict[str, Any], where: str) -> dict[str, np.ndarray]:
+    """``arrays`` checked against ``want`` (name -> anything with ``shape`` and ``dtype``: the same names, shapes and
+    finite numbers) and cast to its dtypes, in ``want``'s order; a one-line ConfigError naming ``where`` otherwise."""
+    if set(arrays) != set(want):
+        extra, missing = sorted(set(arrays) - set(want)), sorted(set(want) - set(arrays))
+        raise ConfigError(f"{where}: does not fit this controller (unknown {extra or 'none'}, missing "
+                          f"{missing or 'none'})")
+    out = {}
+    for name, ref in want.items():
+        a = np.asarray(arrays[name])
+        if a.shape != tuple(ref.shape):
+            raise ConfigError(f"{where}: {name} has shape {a.shape}, this controller's is {tuple(ref.shape)}")
+        if not np.issubdtype(a.dtype, np.number) or not np.all(np.isfinite(a)):
+            raise ConfigError(f"{where}: {name} is not finite numbers")
+        out[name] = a.astype(ref.dtype)
+    return out

@@ -114,20 +114,7 @@ def load_initial(prog: PeriodProgram, path: str | Path) -> dict[str, np.ndarray]
     """The initial state from a ``ControllerRuntime.save_state`` file, checked against the program's fields."""
     arrays, meta = state_file.load(path)
     where = f"--state {path} (scenario {meta.get('scenario', '?')})"
-    want = {f.name: f for f in prog.fields}
-    if set(arrays) != set(want):
-        extra, missing = sorted(set(arrays) - set(want)), sorted(set(want) - set(arrays))
-        raise ConfigError(f"{where}: does not fit this controller (unknown {extra or 'none'}, missing "
-                          f"{missing or 'none'})")
-    out = {}
-    for name, f in want.items():
-        a = np.asarray(arrays[name])
-        if a.shape != f.shape:
-            raise ConfigError(f"{where}: {name} has shape {a.shape}, this controller's is {f.shape}")
-        if not np.issubdtype(a.dtype, np.number) or not np.all(np.isfinite(a)):
-            raise ConfigError(f"{where}: {name} is not finite numbers")
-        out[name] = a.astype(f.dtype)
-    return out
+    return state_file.fitted(arrays, {f.name: f for f in prog.fields}, where)
 
 
 def c_string(s: str) -> str:
