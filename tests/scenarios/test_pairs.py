@@ -11,8 +11,11 @@ import pytest
 from typer.testing import CliRunner
 
 from neurotrack.cli import app
-from neurotrack.results.runner import run_scenario
+from neurotrack.description import table_get
+from neurotrack.results.runner import run_batch
+from neurotrack.scenarios.loader import load_scenario
 from neurotrack.scenarios.pairs import pair_table
+from neurotrack.services.validate import signature
 
 PAIRS = pair_table()
 VALID = [p for p in PAIRS if p.ok and p.scenario is not None]
@@ -96,14 +99,44 @@ def marked(pair):
     return pair
 
 
+OFFSETS = (0.0, 0.05, -0.05)   # the pair's own start, and every starting coordinate moved each way
+
+
+def batch_of(pair) -> list:
+    """The pair's scenario and its start moved by each of ``OFFSETS`` in every coordinate of the keys its
+    plant declares as the initial state (``uncertain_keys["initial"]``): one shape, so one vmapped batch."""
+    base = load_scenario(pair.scenario, [("controller.kind", pair.controller), ("sim.t_final", 20.0),
+                                         ("sim.record_dt", 0.1)])
+    keys = type(base.loop.plant).uncertain_keys.get("initial", ())
+    if not keys:
+        return [base]
+    out = []
+    for d in OFFSETS:
+        moved = [(f"plant.{k}", (np.asarray(table_get(base.table, f"plant.{k}"), float) + d).tolist()) for k in keys]
+        out.append(load_scenario(pair.scenario, [("controller.kind", pair.controller), ("sim.t_final", 20.0),
+                                                 ("sim.record_dt", 0.1), *moved]))
+    return out
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize("pair", [marked(p) for p in VALID], ids=lambda p: f"{p.controller}@{p.plant}")
 def test_every_valid_pair_runs_20_s_finite_and_bounded(pair) -> None:
-    result = run_scenario(pair.scenario, [("controller.kind", pair.controller), ("sim.t_final", 20.0),
-                                          ("sim.record_dt", 0.1)])
-    metrics = result.metrics()
-    assert not metrics.get("diverged", False)
-    for name, m in {**metrics["tracking"], **metrics["effort"]}.items():
-        assert np.isfinite(m["max_abs"]), name
-    for name, m in metrics["tracking"].items():
-        assert m["max_abs"] < 100.0, (name, m["max_abs"])   # a tracking error of 100 m or rad is no tracking
+    scenarios = batch_of(pair)
+    results = run_batch(scenarios)
+    assert len(results) == len(scenarios)
+    for start, result in zip(OFFSETS, results, strict=False):
+        metrics = result.metrics()
+        assert not metrics.get("diverged", False), start
+        for name, m in {**metrics["tracking"], **metrics["effort"]}.items():
+            assert np.isfinite(m["max_abs"]), (start, name)
+        for name, m in metrics["tracking"].items():
+            assert m["max_abs"] < 100.0, (start, name, m["max_abs"])   # an error of 100 m or rad is no tracking
+
+
+def test_a_pair_batch_moves_the_start_and_keeps_one_shape() -> None:
+    pair = next(p for p in VALID if (p.controller, p.plant) == ("computed-torque", "two-link-arm"))
+    scenarios = batch_of(pair)
+    starts = [np.asarray(table_get(sc.table, "plant.q0"), float) for sc in scenarios]
+    np.testing.assert_allclose(starts[1] - starts[0], 0.05)
+    np.testing.assert_allclose(starts[2] - starts[0], -0.05)
+    assert len({signature(sc) for sc in scenarios}) == 1   # one structure: one compiled program for the batch
