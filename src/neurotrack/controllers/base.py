@@ -75,6 +75,12 @@ class Controller:
     # is compared against (``neurotrack ablate --baselines``, the league)
     classical: ClassVar[bool] = False
 
+    @property
+    def unused_keys(self) -> tuple[str, ...]:
+        """Settings this controller declares but does not read on its model's plant (``TaskLoop``: the other
+        task's gains); a search space leaves them out."""
+        return ()
+
     def ablation_overrides(self) -> dict[str, tuple[str, ...]]:
         """``full`` (no override) and the declared ablations, standard names first (see ``ABLATIONS``)."""
         order = [n for n in ABLATIONS if n in self.ablations] + [n for n in self.ablations if n not in ABLATIONS]

@@ -37,6 +37,11 @@ class TaskLoop(KanayamaOuterLoop):
         return task_name(self.model)  # type: ignore[attr-defined]
 
     @property
+    def unused_keys(self) -> tuple[str, ...]:
+        """The gains of the task this controller's model does not get (a search space leaves them out)."""
+        return ("gains.Lambda",) if self.task == "kanayama" else ("gains.K1", "gains.K2", "gains.K3")
+
+    @property
     def reference_keys(self) -> tuple[str, ...]:  # type: ignore[override]
         """Kanayama reads the pose and body velocity of the path; the joint task the desired motion."""
         model = self.model  # type: ignore[attr-defined]

@@ -18,7 +18,8 @@ SPEC = LeagueSpec(plants=("two-link-arm",), controllers=("pid", "computed-torque
                   conditions=("nominal", "wrong-model"), references=("paper",),
                   user_conditions=("heavy:truth.mass.scale=2",),
                   user_references=("still:reference.kind=joint-sinusoid,reference.amplitude=[0.0,0.0],"
-                                   "reference.offset=[0.3,0.2],initial=[0.0,0.0],t_final=5.0",), seeds=2)
+                                   "reference.offset=[0.3,0.2],initial=[0.0,0.0],t_final=5.0",), seeds=2,
+                  gains="shipped")  # the tuned gains: test_tuning.py
 
 
 pytestmark = pytest.mark.slow  # a dozen compiled programs

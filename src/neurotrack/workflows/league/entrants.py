@@ -7,7 +7,7 @@ differential drives of the MLP and dynamic-NN papers are two robots, 10 kg with 
 and the run's settings for every law on it. A pair is valid when that scenario builds with ``controller.kind``
 switched to the law (``scenarios.pairs.judge``, as ``neurotrack list --pairs``). Its gains are the *shipped*
 ones: those of the law's own bundled scenario on that robot when there is one (its paper's), the law's defaults
-otherwise.
+otherwise; a league may run a pair a second time at its tuned gains (``gains = "tuned"``).
 """
 
 from __future__ import annotations
@@ -33,6 +33,7 @@ class Entrant:
     oracle: bool                  # handed the true plant: a reference, never a winner
     classical: bool
     doc: dict[str, Any] = field(repr=False, compare=False)
+    gains: str = "shipped"        # "shipped", or "tuned": the doc carries the pair's tuned gains (``plan.with_tuned``)
 
     @property
     def name(self) -> str:

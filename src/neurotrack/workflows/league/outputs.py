@@ -18,7 +18,16 @@ import pyarrow.parquet as pq
 
 from neurotrack.workflows.league.catalog import shipped
 from neurotrack.workflows.league.metrics import HEADLINE, METRICS, PREFIX
-from neurotrack.workflows.league.stats import against_best_classical, best_of, cell_table, winners
+from neurotrack.workflows.league.stats import (
+    SHIPPED,
+    TUNED,
+    against_best_classical,
+    best_of,
+    cell_table,
+    headline,
+    winners,
+)
+from neurotrack.workflows.league.tuning import TRAINING_CONDITIONS
 from neurotrack.workflows.sweep.store import atomic_write
 
 HEAD = HEADLINE.removeprefix(PREFIX)
@@ -49,23 +58,28 @@ def write_outputs(out: Path, rows: pd.DataFrame, summary: dict[str, Any], plots:
     files = [parquet, md]
     if plots:
         files += [heatmap(cells, robot, out) for robot in sorted(cells["robot"].unique())]
-    summary = {**summary, "winners": {" | ".join(k): v for k, v in winners(cells).items()}}
+    summary = {**summary, "winners": {" | ".join(k): v for k, v in winners(headline(cells)).items()}}
     js = out / "league.json"
     atomic_write(js, lambda fh: fh.write(json.dumps(summary, indent=2, default=str).encode()))
     return [*files, js]
 
 
 def markdown(cells: pd.DataFrame, summary: dict[str, Any]) -> str:
-    """The whole league.md."""
+    """The whole league.md (each pair ranked once, at its tuned gains where it has them: ``stats.headline``)."""
     spec = summary["spec"]
+    every, cells = cells, headline(cells)
+    tuned = bool((every["gains"] == TUNED).any())
+    gains = (f"Gains: each pair's tuned ones where it has them ({_tuning_words(summary)}), its shipped ones "
+             "otherwise (the `gains` column); the section *Tuned against shipped gains* sets the two side by side, "
+             "on the training set and on what it held out." if tuned else "Gains: the shipped ones (untuned).")
     lines = ["# League", "", f"`{command_line(spec)}`", "",
              f"{cells['controller'].nunique()} laws on {cells['robot'].nunique()} robots, "
              f"{len(summary['conditions'])} conditions, references: {', '.join(_ordered(cells, 'reference'))}; "
              f"{spec['seeds']} seed(s) a cell, {summary['cells']} runs. Each cell: the median over seeds of the steady "
              "tracking RMS (`league.error_rms_steady`: position in m on the wheeled robots, joint angles in rad on "
              "the arms) with its bootstrap 95 % interval; **bold** the winner, declared only where its interval "
-             "clears the runner-up's. Gains: the shipped ones (untuned). The oracle is handed the true plant: "
-             "listed for reference, never ranked.", "", "| condition | what it changes |", "| --- | --- |"]
+             "clears the runner-up's. " + gains + " The oracle is handed the true plant: listed for reference, never "
+             "ranked.", "", "| condition | what it changes |", "| --- | --- |"]
     lines += [f"| {n} | {a} |" for n, a in summary["conditions"].items()]
     win = winners(cells)
     best_n, best_c = best_of(cells, "neural"), best_of(cells, "classical")
@@ -101,6 +115,8 @@ def markdown(cells: pd.DataFrame, summary: dict[str, Any]) -> str:
             lines.append(f"| {rec['reference']} | {rec['controller']} | "
                          + " | ".join(fmt(rec[f"{m}.median"]) for m in EFFORT) + " |")
     lines += neural_against_classical(cells)
+    if tuned:
+        lines += tuned_against_shipped(every, summary)
     if summary.get("not_applicable"):
         lines += ["", "## Not applicable", ""]
         lines += [f"- {k}: {v}" for k, v in sorted(summary["not_applicable"].items())]
@@ -131,6 +147,60 @@ def neural_against_classical(cells: pd.DataFrame) -> list[str]:
     return lines
 
 
+def _tuning_words(summary: dict[str, Any]) -> str:
+    meta = summary.get("tuning_meta", {})
+    made = f"`{meta['command']}` at {meta.get('commit', 'unknown')}" if meta.get("command") else "a tuned-gains file"
+    return f"{made}: the same budget of trials for every pair on the training set"
+
+
+def _versus(t: Any, s: Any) -> str:
+    """'better', 'worse' or 'tie' of a tuned cell against the shipped one (a diverged side loses; the intervals
+    decide otherwise)."""
+    if t["diverged"] or s["diverged"]:
+        return "tie" if t["diverged"] and s["diverged"] else "worse" if t["diverged"] else "better"
+    if t[f"{HEAD}.high"] < s[f"{HEAD}.low"]:
+        return "better"
+    return "worse" if t[f"{HEAD}.low"] > s[f"{HEAD}.high"] else "tie"
+
+
+def tuned_against_shipped(cells: pd.DataFrame, summary: dict[str, Any]) -> list[str]:
+    """Per pair with tuned gains: the training objective before and after (what the study saw), and the league's
+    median steady error tuned ÷ shipped on the training conditions (fresh seeds) and on the held-out cells (every
+    other reference and condition): overfitting shows as a gain in training that the held-out cells lose."""
+    studies = summary.get("tuning", {})
+    lines = ["", "## Tuned against shipped gains", "",
+             "Training objective J (what the study minimized: " + summary.get("tuning_meta", {}).get("objective", "")
+             + ") at the shipped gains and at the tuned ones; then the league's median steady error at the tuned "
+             "gains ÷ at the shipped ones (below 1: tuning helped), as the median over the cells of the training "
+             f"conditions ({', '.join(TRAINING_CONDITIONS)} on the paper's reference, fresh seeds) and over the "
+             "held-out cells (every other reference and condition), and in how many held-out cells the tuned gains "
+             "are better, tied or worse (the intervals; a diverged side loses).", "",
+             "| law on robot | trials | training J: shipped → tuned | training conditions: tuned ÷ shipped | "
+             "held-out: tuned ÷ shipped | held-out better / tie / worse |", "| --- | --- | --- | --- | --- | --- |"]
+    key = ["robot", "controller", "reference", "condition"]
+    both = cells[cells["gains"] == TUNED].merge(cells[cells["gains"] == SHIPPED], on=key, suffixes=("", "_s"))
+    for (robot, law), g in both.groupby(["robot", "controller"], sort=True):
+        st = studies.get(f"{law}@{robot}", {})
+        train = g["reference"].eq("paper") & g["condition"].isin(TRAINING_CONDITIONS)
+        ratio = g[f"{HEAD}.median"] / g[f"{HEAD}.median_s"]
+        ok = (g["diverged"] == 0) & (g["diverged_s"] == 0)
+        verdicts = [_versus(_side(r, ""), _side(r, "_s")) for _, r in g[~train].iterrows()]
+        j = f"{fmt(st['training_shipped'])} → {fmt(st['training_tuned'])}" if st else "—"
+        lines.append(f"| {law} on {robot} | {st.get('trials', '—')} | {j} | {_median(ratio[train & ok])} | "
+                     f"{_median(ratio[~train & ok])} | {verdicts.count('better')} / {verdicts.count('tie')} / "
+                     f"{verdicts.count('worse')} of {len(verdicts)} |")
+    return lines
+
+
+def _side(rec: Any, suffix: str) -> dict[str, Any]:
+    return {k: rec[k + suffix] for k in ("diverged", f"{HEAD}.low", f"{HEAD}.high")}
+
+
+def _median(values: pd.Series) -> str:
+    v = values[np.isfinite(values)]
+    return f"{fmt(float(np.median(v)))}×" if len(v) else "—"
+
+
 def command_line(spec: dict[str, Any]) -> str:
     parts = ["neurotrack league"]
     for key, opt in (("plants", "--plants"), ("controllers", "--controllers"), ("conditions", "--conditions"),
@@ -144,6 +214,10 @@ def command_line(spec: dict[str, Any]) -> str:
         parts.append(f"--seed {spec['seed']}")
     if spec.get("quick"):
         parts.append("--quick")
+    if spec.get("tune"):
+        parts.append(f"--tune --budget {spec['budget']}")
+    if spec.get("gains", "both") != "both":
+        parts.append(f"--gains {spec['gains']}")
     return " ".join(parts) + " --out DIR"
 
 
@@ -167,6 +241,7 @@ def heatmap(cells: pd.DataFrame, plant: str, out: Path) -> Path:
     deployable one (0, dark: the best; grey: diverged or not applicable), each cell annotated with its median."""
     from neurotrack.results.plotting import plt  # the headless backend, selected there
 
+    cells = headline(cells)
     pc = cells[cells["robot"] == plant]
     cols = [(r, c) for r in _ordered(pc, "reference") for c in _ordered(pc, "condition")]
     laws = _ordered(pc, "controller")
@@ -209,7 +284,7 @@ def claims(cells: pd.DataFrame) -> str:
     """The README's quote of a league: each neural law on each plant against the best deployable classical law of
     each cell — in how many cells it is better, tied or worse, the median ratio, and the nominal cell on the
     plant's own reference."""
-    vs = against_best_classical(cells)
+    vs = against_best_classical(headline(cells))
     lines = ["| neural law on robot | cells better / tie / worse than the best classical | median ratio | "
              "own reference, nominal |", "| --- | --- | --- | --- |"]
     for (plant, law), g in vs.groupby(["robot", "controller"], sort=True):

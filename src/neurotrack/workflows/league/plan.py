@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 from dataclasses import dataclass
 from typing import Any
 
+from neurotrack.scenarios.loader import apply_overrides
 from neurotrack.services.manifest import table_hash
 from neurotrack.workflows.league.catalog import Condition, ReferenceDef
 from neurotrack.workflows.league.cells import Peaks, cell_overrides, cell_rng, cell_scenario, placed
@@ -14,6 +16,7 @@ from neurotrack.workflows.league.entrants import Entrant, entrants
 from neurotrack.workflows.league.peaks import nominal_peaks
 from neurotrack.workflows.league.pool import map_jobs
 from neurotrack.workflows.league.spec import LeagueSpec, resolve
+from neurotrack.workflows.league.tuning import Tuned, doc_key
 
 ROW_VERSION = "league-rows/2"  # bump when the rows of a group are computed differently
 
@@ -32,7 +35,8 @@ class Group:
 
     @property
     def name(self) -> str:
-        return f"{self.entrant.robot.replace(':', '-')}--{self.entrant.controller}"
+        tuned = "--tuned" if self.entrant.gains == "tuned" else ""
+        return f"{self.entrant.robot.replace(':', '-')}--{self.entrant.controller}{tuned}"
 
     def scenarios(self) -> list[Any]:
         return [cell_scenario(self.docs[labels["reference"]], pairs,
@@ -93,3 +97,34 @@ def _group(e: Entrant, on: list[tuple[ReferenceDef, dict, Any]], conds: list[Con
     hashes.append(json.dumps([g.docs, cells], sort_keys=True, default=str))
     g.key = hashlib.sha256(json.dumps(hashes).encode()).hexdigest()
     return g
+
+
+def with_tuned(groups: list[Group], tuned: dict[str, Tuned], gains: str) -> tuple[list[Group], dict[str, str]]:
+    """The groups at the gains asked for (``gains``: "shipped", "tuned" or "both"): each pair with tuned gains
+    for its document (``Tuned.doc_key``) gets a group of the same cells at those gains; and why a pair has none
+    (no study, a study that found no finite gains, or a stale one: tuned on another document)."""
+    out: list[Group] = []
+    why: dict[str, str] = {}
+    for g in groups:
+        t = tuned.get(g.entrant.name)
+        if t is None or not t.gains or t.doc_key != doc_key(g.entrant.doc):
+            if gains != "shipped":
+                why[g.entrant.name] = ("no tuned gains" if t is None else "its study found no finite gains"
+                                       if not t.gains else "stale: tuned on another document of the pair")
+            out.append(g)
+            continue
+        if gains != "tuned":
+            out.append(g)
+        if gains != "shipped":
+            out.append(_tuned_group(g, t))
+    return out, why
+
+
+def _tuned_group(g: Group, t: Tuned) -> Group:
+    pairs = sorted(t.gains.items())
+    e = dataclasses.replace(g.entrant, gains="tuned", gains_from=f"tuned ({t.trials} trials)",
+                            doc=apply_overrides(g.entrant.doc, pairs))
+    docs = {ref: apply_overrides(doc, pairs) for ref, doc in g.docs.items()}
+    cells = [({**labels, "gains_from": e.gains_from}, over) for labels, over in g.cells]
+    key = hashlib.sha256(json.dumps([g.key, pairs], sort_keys=True, default=str).encode()).hexdigest()
+    return Group(e, docs, cells, g.notes, key)

@@ -10,10 +10,17 @@ flight, and a rerun with the same ``--out`` skips every group whose file is ther
 whose cells changed (a new default, another seed count). Then ``league.parquet`` (every row), ``league.md``,
 one heatmap PNG per robot and ``league.json`` (the selection, what did not apply and why, the peaks, and the
 times: compile time apart from run time) are written.
+
+*Gains.* Each pair runs at its shipped gains and, where it has them, at its tuned gains (``--gains`` picks one of
+the two): with ``--tune`` the pairs are first tuned alike (``tuning``; each study written to
+``OUT/tuned/PAIR.json`` as it finishes, so a killed league resumes its tuning too, and all of them to
+``OUT/tuned.toml`` with the command and commit), else the gains come from ``--tuned FILE`` or the tuned-gains file
+that ships with neurotrack (``tuned``).
 """
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -30,9 +37,11 @@ from neurotrack.results.result_set import result_row
 from neurotrack.results.runner import run_batch
 from neurotrack.services.validate import signature
 from neurotrack.workflows.league.metrics import league_columns
-from neurotrack.workflows.league.plan import Group, plan
+from neurotrack.workflows.league.plan import Group, plan, with_tuned
 from neurotrack.workflows.league.pool import default_workers, map_jobs
-from neurotrack.workflows.league.spec import LeagueSpec
+from neurotrack.workflows.league.spec import LeagueSpec, resolve
+from neurotrack.workflows.league.tuned import commit, from_toml, shipped_tuned, to_toml
+from neurotrack.workflows.league.tuning import OBJECTIVE, Tuned, TuneJob, tune_pair
 from neurotrack.workflows.sweep.store import SweepStore, atomic_write
 
 GROUP_KEY = b"neurotrack.league.group"
@@ -64,6 +73,7 @@ def run_group(g: Group) -> tuple[list[dict[str, Any]], float, float, float]:
             labels, sc = g.cells[i][0], scenarios[i]
             row = result_row(labels["pair"], r, labels)
             del row["label"]
+            row["gains"] = g.entrant.gains
             row.update(league_columns(row, tuple(sc.loop.plant.coordinate_names), tuple(r.inputs)))
             row["notes"] = "; ".join(g.notes.get(labels["condition"], []))
             rows[i] = row
@@ -109,6 +119,8 @@ def run_league(spec: LeagueSpec, out: str | Path, console: Console | None = None
     store = SweepStore(out)
     compile_s = run_s = steps = 0.0
     with store.lock():
+        tuned, meta, tune_s = tuned_gains(spec, groups, out, workers, console)
+        groups, untuned = with_tuned(groups, tuned, spec.gains)
         frames = {g.name: _done(group_path(out, g), g.key) for g in groups}
         todo = [g for g in groups if frames[g.name] is None]
         columns = (TextColumn("league"), BarColumn(), MofNCompleteColumn(), TextColumn("groups"),
@@ -120,12 +132,65 @@ def run_league(spec: LeagueSpec, out: str | Path, console: Console | None = None
                 _write_group(group_path(out, g), g, rows)
                 frames[g.name] = pd.DataFrame(rows)
                 progress.advance(task)
+        for g in groups:  # a group written before rows had a gains column
+            frames[g.name] = frames[g.name].assign(gains=g.entrant.gains)
         rows = pd.concat([frames[g.name] for g in groups], ignore_index=True)
         summary = {"spec": asdict(spec), "groups": len(groups), "groups_computed": len(todo),
                    "groups_resumed": len(groups) - len(todo), "cells": int(len(rows)),
                    "not_applicable": skipped, "peaks": {k: asdict(v) for k, v in peaks.items()},
                    "conditions": {c.name: c.about for c in conds}, "workers": workers,
                    "robot_steps": steps, "run_s": run_s,
-                   "times_s": {"plan": t_plan, "compile": compile_s, "total": time.perf_counter() - t0}}
+                   "times_s": {"plan": t_plan, "tune": tune_s, "compile": compile_s,
+                               "total": time.perf_counter() - t0}}
+        if tuned:
+            summary.update(tuning={k: v.to_dict() for k, v in tuned.items()}, tuning_meta=meta,
+                           untuned=untuned)
         files = write_outputs(out, rows, summary, plots=plots)
     return LeagueOutcome(out, rows, summary, files)
+
+
+def tuned_gains(spec: LeagueSpec, groups: list[Group], out: Path, workers: int, console: Console
+                ) -> tuple[dict[str, Tuned], dict[str, Any], float]:
+    """The pairs' tuned gains (pair name -> Tuned), the file's meta and the seconds spent tuning: tuned here with
+    ``--tune`` (the studies not already in ``OUT/tuned/``), else read from ``--tuned FILE`` or the shipped file."""
+    from neurotrack.workflows.league.outputs import command_line
+
+    if spec.gains == "shipped":
+        return {}, {}, 0.0
+    if not spec.tune:
+        if spec.tuned_file:
+            meta, tuned = from_toml(Path(spec.tuned_file).read_text(), spec.tuned_file)
+        else:
+            meta, tuned = shipped_tuned()
+        return tuned, meta, 0.0
+    t0 = time.perf_counter()
+    catalog = resolve(spec)[0]
+    jobs = [TuneJob(g.entrant, catalog, spec.budget, spec.seeds, spec.seed) for g in groups]
+    found = {j.entrant.name: _study_done(out, j) for j in jobs}
+    todo = [j for j in jobs if found[j.entrant.name] is None]
+    columns = (TextColumn("tuning"), BarColumn(), MofNCompleteColumn(), TextColumn("pairs"), TimeElapsedColumn())
+    with Progress(*columns, console=console, transient=False) as progress:
+        task = progress.add_task("", total=len(jobs), completed=len(jobs) - len(todo))
+        for j, t in zip(todo, map_jobs(tune_pair, todo, workers), strict=True):
+            atomic_write(_study_path(out, j), lambda fh, t=t: fh.write(json.dumps(t.to_dict(), indent=2).encode()))
+            found[j.entrant.name] = t
+            progress.advance(task)
+    tuned = {k: v for k, v in found.items() if v is not None}
+    meta = {"command": command_line({**asdict(spec), "tune": True}), "commit": commit(), "objective": OBJECTIVE,
+            "budget": spec.budget, "seeds": spec.seeds, "seed": spec.seed,
+            "made": time.strftime("%Y-%m-%d", time.gmtime())}
+    atomic_write(out / "tuned.toml", lambda fh: fh.write(to_toml(tuned, meta).encode()))
+    return tuned, meta, time.perf_counter() - t0
+
+
+def _study_path(out: Path, job: TuneJob) -> Path:
+    return out / "tuned" / f"{job.entrant.robot.replace(':', '-')}--{job.entrant.controller}.json"
+
+
+def _study_done(out: Path, job: TuneJob) -> Tuned | None:
+    path = _study_path(out, job)
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return Tuned(**data) if data.get("key") == job.key else None

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 from neurotrack.infra.errors import ConfigError
 from neurotrack.workflows.league.catalog import (
@@ -16,6 +17,8 @@ from neurotrack.workflows.league.catalog import (
 )
 
 QUICK_CONDITIONS = ("nominal", "payload", "wrong-model")
+GAINS = ("both", "shipped", "tuned")
+DEFAULT_BUDGET = 32
 QUICK_REFERENCES = (PAPER,)
 
 
@@ -32,12 +35,24 @@ class LeagueSpec:
     seeds: int = 3
     seed: int = 0
     quick: bool = False
+    tune: bool = False                             # tune every pair first (``tuning``), else use a tuned-gains file
+    budget: int = DEFAULT_BUDGET                   # trials a pair, with --tune
+    gains: str = "both"                            # which gains run: both, shipped, tuned
+    tuned_file: str | None = None                  # --tuned FILE (default: the shipped tuned.toml)
 
 
 def resolve(spec: LeagueSpec) -> tuple[Catalog, list[Condition], list[ReferenceDef]]:
     """The catalog with the user's additions and the chosen conditions and references, in order."""
     if spec.seeds < 1:
         raise ConfigError(f"--seeds: must be at least 1, got {spec.seeds}")
+    if spec.budget < 1:
+        raise ConfigError(f"--budget: must be at least 1, got {spec.budget}")
+    if spec.gains not in GAINS:
+        raise ConfigError(f"--gains {spec.gains!r}: expected one of {', '.join(GAINS)}")
+    if spec.tune and spec.tuned_file:
+        raise ConfigError("--tuned: not with --tune (which tunes afresh and writes OUT/tuned.toml)")
+    if spec.tuned_file and not Path(spec.tuned_file).is_file():
+        raise ConfigError(f"--tuned {spec.tuned_file}: no such file")
     cat = shipped()
     extra_c, extra_r = user_conditions(list(spec.user_conditions)), user_references(list(spec.user_references))
     conds = {**cat.conditions, **extra_c}

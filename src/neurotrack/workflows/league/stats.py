@@ -6,6 +6,10 @@ which any seed diverged has no median: it is "diverged k/n" and never wins. In a
 condition), the winner is the deployable pair (the oracle reads the truth: it is listed, never ranked) with the
 lowest median steady error, declared only where its interval's upper end lies below the runner-up's lower end;
 otherwise the column has no winner (a tie within the intervals).
+
+A league may run a pair at two sets of gains (the ``gains`` column: ``shipped``, and ``tuned`` where the pair has
+tuned gains: ``tuning``). The cell table keeps both; the tables that rank (``headline``) take each pair at its
+tuned gains where it has them and at its shipped gains otherwise, so no pair is ranked twice.
 """
 
 from __future__ import annotations
@@ -20,7 +24,8 @@ from scipy import stats
 
 from neurotrack.workflows.league.metrics import HEADLINE, METRICS, PREFIX
 
-KEYS = ("robot", "reference", "condition", "controller")
+KEYS = ("robot", "reference", "condition", "controller", "gains")
+SHIPPED, TUNED = "shipped", "tuned"
 RESAMPLES = 2000
 BOOT_SEED = 0
 
@@ -53,8 +58,11 @@ def interval(values: np.ndarray, diverged: np.ndarray) -> Interval:
 
 
 def cell_table(rows: pd.DataFrame) -> pd.DataFrame:
-    """One row per (robot, reference, condition, controller): family, gains, and for every league metric its
-    median, low and high (``<metric>.median``, ``.low``, ``.high``), ``n`` seeds and ``diverged`` of them."""
+    """One row per (robot, reference, condition, controller, gains): family, where the gains came from, and for
+    every league metric its median, low and high (``<metric>.median``, ``.low``, ``.high``), ``n`` seeds and
+    ``diverged`` of them. Rows of a league that ran shipped gains alone may have no ``gains`` column."""
+    if "gains" not in rows:
+        rows = rows.assign(gains=SHIPPED)
     out = []
     for key, g in rows.groupby(list(KEYS), sort=True):
         rec: dict[str, Any] = dict(zip(KEYS, key, strict=True))
@@ -67,6 +75,13 @@ def cell_table(rows: pd.DataFrame) -> pd.DataFrame:
         rec["n"], rec["diverged"] = len(g), int(div.sum())
         out.append(rec)
     return pd.DataFrame(out)
+
+
+def headline(cells: pd.DataFrame) -> pd.DataFrame:
+    """Each pair once: at its tuned gains where the league ran them, else at its shipped gains."""
+    tuned = set(map(tuple, cells.loc[cells["gains"] == TUNED, ["robot", "controller"]].to_numpy()))
+    keep = [(g == TUNED) == ((r, c) in tuned) for r, c, g in cells[["robot", "controller", "gains"]].to_numpy()]
+    return cells[keep].reset_index(drop=True)
 
 
 def winners(cells: pd.DataFrame, metric: str = HEADLINE.removeprefix(PREFIX)) -> dict[tuple[str, str, str], str]:

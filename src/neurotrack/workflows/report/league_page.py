@@ -10,7 +10,7 @@ from typing import Any
 import pandas as pd
 
 from neurotrack.workflows.league.outputs import fmt_interval, heatmap_name
-from neurotrack.workflows.league.stats import cell_table, winners
+from neurotrack.workflows.league.stats import cell_table, headline, winners
 from neurotrack.workflows.report.html import Page, hint, image, table
 from neurotrack.workflows.report.pages import frame_table
 
@@ -23,7 +23,7 @@ def league_page(d: Path, animation: bool = True) -> Page:
     if info.get("conditions"):
         page.add("conditions", "Conditions", table(("condition", "what it changes"), info["conditions"].items()))
     rows = pd.read_parquet(d / "league.parquet")
-    cells = cell_table(rows)
+    cells = headline(cell_table(rows))  # each pair once: at its tuned gains where the league ran them
     win = winners(cells)
     for plant in dict.fromkeys(cells["robot"]):
         parts = []
@@ -36,8 +36,8 @@ def league_page(d: Path, animation: bool = True) -> Page:
                 lc = rc[rc["controller"] == law].set_index("condition")
                 marks = [("★ " if win.get((plant, ref, c)) == law else "") + fmt_interval(lc.loc[c])
                          if c in lc.index else "n/a" for c in conds]
-                body.append((law, lc["family"].iloc[0], *marks))
-            parts += [hint(f"reference: {ref}"), table(("controller", "family", *conds), body)]
+                body.append((law, lc["family"].iloc[0], lc["gains_from"].iloc[0], *marks))
+            parts += [hint(f"reference: {ref}"), table(("controller", "family", "gains", *conds), body)]
         png = d / heatmap_name(plant)
         if png.is_file():
             parts.append(image(png.read_bytes(), f"{plant}: log10(error / best deployable)", f"heatmap of {plant}",
