@@ -1,6 +1,7 @@
 """``neurotrack league [--plants …] [--controllers …] [--conditions …] [--references …] [--condition NAME:…]
 [--reference NAME:…] [--seeds N] [--quick] [--tune] [--budget N] [--gains both|shipped|tuned] [--tuned FILE]
-[--workers N] --out DIR``: every valid pair × conditions × references × seeds, at shipped and tuned gains.
+[--workers N | --scheduler ADDR] --out DIR``: every valid pair × conditions × references × seeds, at shipped
+and tuned gains.
 
 Writes league.parquet, league.md, one heatmap per plant and league.json into DIR; a rerun with the same DIR
 resumes (nothing lost, nothing redone). ``--quick``: the conditions nominal, payload and wrong-model on each
@@ -51,6 +52,8 @@ def league_cmd(
                                                "of an earlier --tune; default: the shipped one)")] = None,
     workers: Annotated[int | None, typer.Option("--workers", help="processes that compile and run groups at once "
                                                 "(default: one a core, at most 4)")] = None,
+    scheduler: Annotated[str | None, typer.Option("--scheduler", metavar="ADDR", help="run the studies and groups "
+                                                  "on the Dask cluster at ADDR (tcp://HOST:PORT)")] = None,
     no_plots: Annotated[bool, typer.Option("--no-plots", help="skip the heatmaps")] = False,
 ) -> None:
     """Which controller wins on which robot under which uncertainty: every valid pair, with intervals."""
@@ -63,7 +66,7 @@ def league_cmd(
                       seed=seed, quick=quick, tune=tune,
                       budget=DEFAULT_BUDGET if budget is None else budget, gains=gains,
                       tuned_file=str(tuned) if tuned else None)
-    outcome = run_league(spec, out, plots=not no_plots, workers=workers)
+    outcome = run_league(spec, out, plots=not no_plots, workers=workers, scheduler=scheduler)
     t = outcome.summary["times_s"]
     typer.echo(f"{outcome.summary['cells']} runs in {outcome.summary['groups']} groups "
                f"({outcome.summary['groups_resumed']} resumed), {t['total']:.0f} s ({t['compile']:.0f} s compiling)")

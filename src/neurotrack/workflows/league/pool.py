@@ -1,4 +1,5 @@
-"""Jobs in worker processes: XLA compiles a program on one thread, so two processes compile two at once."""
+"""Jobs in worker processes: XLA compiles a program on one thread, so two processes compile two at once; or on a
+Dask cluster (``--scheduler``: the sweep's connection, worker check and bounded waits, ``sweep.distributed``)."""
 
 from __future__ import annotations
 
@@ -19,9 +20,12 @@ def _init_worker() -> None:
     configure(store_programs=True)
 
 
-def map_jobs(fn: Any, jobs: list[Any], workers: int) -> Iterator[Any]:
-    """``fn`` over ``jobs`` in order: here, or in ``workers`` spawned processes (XLA compiles on one thread: two
-    processes compile two programs at once)."""
+def map_jobs(fn: Any, jobs: list[Any], workers: int, scheduler: str | None = None) -> Iterator[Any]:
+    """``fn`` over ``jobs`` in order: here, in ``workers`` spawned processes (XLA compiles on one thread: two
+    processes compile two programs at once), or as one task a job on the Dask cluster at ``scheduler``."""
+    if scheduler is not None:
+        yield from _on_cluster(fn, jobs, scheduler)
+        return
     if workers <= 1 or len(jobs) <= 1:
         yield from map(fn, jobs)
         return
@@ -31,3 +35,17 @@ def map_jobs(fn: Any, jobs: list[Any], workers: int) -> Iterator[Any]:
     with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn"),
                              initializer=_init_worker) as pool:
         yield from pool.map(fn, jobs)
+
+
+def _on_cluster(fn: Any, jobs: list[Any], address: str) -> Iterator[Any]:
+    if not jobs:
+        return
+    from uuid import uuid4
+
+    from neurotrack.workflows.sweep.distributed import connected, results_in_order
+
+    tag = uuid4().hex[:8]
+    with connected(address) as (client, worker_s):
+        futures = [client.submit(fn, job, key=f"neurotrack-league-{tag}-{i:05d}", pure=False)
+                   for i, job in enumerate(jobs)]
+        yield from results_in_order(client, address, futures, worker_s)

@@ -103,9 +103,9 @@ def _write_group(path: Path, g: Group, rows: list[dict[str, Any]]) -> None:
 
 
 def run_league(spec: LeagueSpec, out: str | Path, console: Console | None = None, plots: bool = True,
-               workers: int | None = None) -> LeagueOutcome:
-    """Plan (every refusal before anything is written), run the groups not on disk (in ``workers`` processes,
-    each group written as it finishes), write the outputs."""
+               workers: int | None = None, scheduler: str | None = None) -> LeagueOutcome:
+    """Plan (every refusal before anything is written), run the studies and groups not on disk (in ``workers``
+    processes, or on the Dask cluster at ``scheduler``; each written as it finishes), write the outputs."""
     from neurotrack.workflows.league.outputs import write_outputs
 
     t0 = time.perf_counter()
@@ -119,7 +119,7 @@ def run_league(spec: LeagueSpec, out: str | Path, console: Console | None = None
     store = SweepStore(out)
     compile_s = run_s = steps = 0.0
     with store.lock():
-        tuned, meta, tune_s = tuned_gains(spec, groups, out, workers, console)
+        tuned, meta, tune_s = tuned_gains(spec, groups, out, workers, console, scheduler)
         groups, untuned = with_tuned(groups, tuned, spec.gains)
         frames = {g.name: _done(group_path(out, g), g.key) for g in groups}
         todo = [g for g in groups if frames[g.name] is None]
@@ -127,7 +127,7 @@ def run_league(spec: LeagueSpec, out: str | Path, console: Console | None = None
                    TimeElapsedColumn())
         with Progress(*columns, console=console, transient=False) as progress:
             task = progress.add_task("", total=len(groups), completed=len(groups) - len(todo))
-            for g, (rows, c, r, n) in zip(todo, map_jobs(run_group, todo, workers), strict=True):
+            for g, (rows, c, r, n) in zip(todo, map_jobs(run_group, todo, workers, scheduler), strict=True):
                 compile_s, run_s, steps = compile_s + c, run_s + r, steps + n
                 _write_group(group_path(out, g), g, rows)
                 frames[g.name] = pd.DataFrame(rows)
@@ -138,7 +138,7 @@ def run_league(spec: LeagueSpec, out: str | Path, console: Console | None = None
         summary = {"spec": asdict(spec), "groups": len(groups), "groups_computed": len(todo),
                    "groups_resumed": len(groups) - len(todo), "cells": int(len(rows)),
                    "not_applicable": skipped, "peaks": {k: asdict(v) for k, v in peaks.items()},
-                   "conditions": {c.name: c.about for c in conds}, "workers": workers,
+                   "conditions": {c.name: c.about for c in conds}, "workers": workers, "scheduler": scheduler,
                    "robot_steps": steps, "run_s": run_s,
                    "times_s": {"plan": t_plan, "tune": tune_s, "compile": compile_s,
                                "total": time.perf_counter() - t0}}
@@ -149,8 +149,8 @@ def run_league(spec: LeagueSpec, out: str | Path, console: Console | None = None
     return LeagueOutcome(out, rows, summary, files)
 
 
-def tuned_gains(spec: LeagueSpec, groups: list[Group], out: Path, workers: int, console: Console
-                ) -> tuple[dict[str, Tuned], dict[str, Any], float]:
+def tuned_gains(spec: LeagueSpec, groups: list[Group], out: Path, workers: int, console: Console,
+                scheduler: str | None = None) -> tuple[dict[str, Tuned], dict[str, Any], float]:
     """The pairs' tuned gains (pair name -> Tuned), the file's meta and the seconds spent tuning: tuned here with
     ``--tune`` (the studies not already in ``OUT/tuned/``), else read from ``--tuned FILE`` or the shipped file."""
     from neurotrack.workflows.league.outputs import command_line
@@ -171,7 +171,7 @@ def tuned_gains(spec: LeagueSpec, groups: list[Group], out: Path, workers: int, 
     columns = (TextColumn("tuning"), BarColumn(), MofNCompleteColumn(), TextColumn("pairs"), TimeElapsedColumn())
     with Progress(*columns, console=console, transient=False) as progress:
         task = progress.add_task("", total=len(jobs), completed=len(jobs) - len(todo))
-        for j, t in zip(todo, map_jobs(tune_pair, todo, workers), strict=True):
+        for j, t in zip(todo, map_jobs(tune_pair, todo, workers, scheduler), strict=True):
             atomic_write(_study_path(out, j), lambda fh, t=t: fh.write(json.dumps(t.to_dict(), indent=2).encode()))
             found[j.entrant.name] = t
             progress.advance(task)

@@ -12,7 +12,8 @@ other reference and condition, none of which the study saw.
 the steady tracking RMS (position in m on the wheeled robots, joint angles in rad on the arms: ``league.metrics``)
 with a price on effort at or above each input's limit L_u: the plant's own where it declares one (its inputs are
 clipped there, so the share is the time saturated), else (none, or an infinite one) ``SOFT_LIMIT`` × the input's
-nominal peak on the reference (``peaks``: what the truth-reading law needs to follow it). A run that diverges makes J = +inf.
+nominal peak on the reference (``peaks``: what the truth-reading law needs to follow it). A run that diverges
+makes J = +inf.
 
 *Search*: Optuna's TPE (``constant_liar``: a batch of ``BATCH`` candidates asked at once spreads out, and runs as
 one vmapped batch), seeded by the league's seed, over the space of ``league.space`` (every gain ×10**z, z in

@@ -110,6 +110,22 @@ def gather_bounded(client: Any, address: str, futures: list[Any], worker_s: floa
                 f.cancel()
 
 
+def results_in_order(client: Any, address: str, futures: list[Any], worker_s: float) -> Iterator[Any]:
+    """Each future's result in order, each as soon as it and those before it are done (the league writes a group
+    as it arrives); the wait bounded by the watchdog, every future cancelled on the way out."""
+    watch = _Watchdog(client, address, worker_s)
+    try:
+        for k, f in enumerate(futures):
+            while not f.done():
+                watch.check()
+                time.sleep(POLL_S)
+            yield _rows(f, k, address)
+    finally:
+        for f in futures:
+            with contextlib.suppress(Exception):
+                f.cancel()
+
+
 def _close(client: Any) -> None:
     """Close the client, bounded and quiet: with the scheduler lost, Dask would log its cancelled reconnection as
     a traceback under the sweep's one-line error."""
