@@ -12,7 +12,8 @@ from neurotrack.workflows.league.spec import LeagueSpec, resolve
 def test_the_shipped_catalog_has_the_issues_conditions_and_references():
     cat = shipped()
     assert list(cat.conditions) == ["nominal", "payload", "friction", "wrong-model", "disturbance", "sensing",
-                                    "saturation"]
+                                    "saturation", "long"]
+    assert [n for n, c in cat.conditions.items() if not c.default] == ["long"]
     assert list(cat.references) == ["paper", "circle", "figure-eight", "varying-speed", "step"]
     assert all(c.about for c in cat.conditions.values())
     assert {ch.role for c in cat.conditions.values() for ch in c.changes} <= set(ROLES)
@@ -58,3 +59,13 @@ def test_user_additions_join_the_selection():
                                         user_references=("wide:reference.kind=circle,reference.radius=3",)))
     assert [c.name for c in conds] == ["nominal", "heavy"]
     assert [r.name for r in refs] == ["paper", "wide"]
+
+
+def test_a_condition_on_references_names_known_ones(tmp_path):
+    f = tmp_path / "c.toml"
+    f.write_text('[odd]\nabout = "x"\nreferences = ["nosuch"]\n')
+    with pytest.raises(ConfigError, match="condition 'odd': references unknown nosuch"):
+        resolve(LeagueSpec(user_conditions=(str(f),)))
+    f.write_text('[odd]\nabout = "x"\ndefault = "no"\n')
+    with pytest.raises(ConfigError, match="default: expected true or false"):
+        resolve(LeagueSpec(user_conditions=(str(f),)))

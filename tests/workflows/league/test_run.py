@@ -42,6 +42,9 @@ def test_a_league_writes_its_files_with_one_row_per_cell_and_seed(league):
     assert set(rows["reference"]) == {"paper", "still"}
     assert set(rows["family"]) == {"classical", "oracle"}
     assert not rows["league.diverged"].any()
+    assert np.isfinite(rows["league.drift"]).all()           # every run's error over its last tenth ÷ second tenth
+    assert rows["league.weight_growth"].isna().all()         # the classical laws learn no weights
+    assert set(rows["gains"]) == {"shipped"}
 
 
 def test_every_number_in_league_md_is_recomputed_from_league_parquet(league):

@@ -28,6 +28,7 @@ ROLES = ("mass", "inertia", "gravity", "viscous", "coulomb", "disturbance", "lim
 OPS = ("scale", "add", "peak", "add_peak")
 TARGETS = ("truth", "model")
 PAPER = "paper"
+LONG = "long"   # the shipped condition whose runs the drift and weight growth are read on (league.md)
 
 
 @dataclass(frozen=True)
@@ -48,6 +49,8 @@ class Condition:
     about: str
     changes: tuple[RoleChange, ...] = ()
     sets: tuple[tuple[str, Any], ...] = ()   # (dotted scenario key, value or a distribution's text)
+    references: tuple[str, ...] = ()         # the references it runs on (none: every one)
+    default: bool = True                     # in the league when --conditions does not name the conditions
 
 
 @dataclass(frozen=True)
@@ -80,9 +83,15 @@ def parse_condition(name: str, doc: Any, where: str) -> Condition:
     at = f"{where}: condition '{name}'"
     if not isinstance(doc, dict):
         raise ConfigError(f"{at}: expected a table, got {doc!r}")
-    unknown = set(doc) - {"about", "set", *TARGETS}
+    unknown = set(doc) - {"about", "set", "references", "default", *TARGETS}
     if unknown:
-        raise ConfigError(f"{at}: unknown entries {sorted(unknown)} (known: about, set, truth, model)")
+        raise ConfigError(f"{at}: unknown entries {sorted(unknown)} (known: about, set, truth, model, references, "
+                          "default)")
+    refs, default = doc.get("references", []), doc.get("default", True)
+    if not isinstance(refs, list) or not all(isinstance(r, str) for r in refs):
+        raise ConfigError(f"{at}.references: expected a list of reference names, got {refs!r}")
+    if not isinstance(default, bool):
+        raise ConfigError(f"{at}.default: expected true or false, got {default!r}")
     changes = []
     for target in TARGETS:
         for role, ops in doc.get(target, {}).items():
@@ -92,7 +101,7 @@ def parse_condition(name: str, doc: Any, where: str) -> Condition:
         raise ConfigError(f"{at}.set: expected a table of dotted keys")
     for key in sets:
         _check_key(at, key)
-    return Condition(name, str(doc.get("about", "")), tuple(changes), tuple(sets.items()))
+    return Condition(name, str(doc.get("about", "")), tuple(changes), tuple(sets.items()), tuple(refs), default)
 
 
 def _role_change(at: str, target: str, role: str, ops: Any) -> RoleChange:

@@ -16,7 +16,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from neurotrack.workflows.league.catalog import shipped
+from neurotrack.workflows.league.catalog import LONG, shipped
 from neurotrack.workflows.league.metrics import HEADLINE, METRICS, PREFIX
 from neurotrack.workflows.league.stats import (
     SHIPPED,
@@ -115,6 +115,7 @@ def markdown(cells: pd.DataFrame, summary: dict[str, Any]) -> str:
             lines.append(f"| {rec['reference']} | {rec['controller']} | "
                          + " | ".join(fmt(rec[f"{m}.median"]) for m in EFFORT) + " |")
     lines += neural_against_classical(cells)
+    lines += long_run(cells)
     if tuned:
         lines += tuned_against_shipped(every, summary)
     if summary.get("not_applicable"):
@@ -144,6 +145,22 @@ def neural_against_classical(cells: pd.DataFrame) -> list[str]:
         n = g["verdict"].value_counts()
         lines.append(f"| {law} on {plant} | {ref} | " + " | ".join(texts)
                      + f" | {n.get('better', 0)} / {n.get('tie', 0)} / {n.get('worse', 0) + n.get('diverged', 0)} |")
+    return lines
+
+
+def long_run(cells: pd.DataFrame) -> list[str]:
+    """The ``long`` condition's drift of the error and growth of the weight norms, per pair (medians, intervals)."""
+    lc = cells[cells["condition"] == LONG]
+    if not len(lc):
+        return []
+    lines = ["", "## Drift over the long run", "",
+             "Under `long` (600 s on the pair's own reference): `league.drift`, the error's RMS over the last tenth of "
+             "the run ÷ over its second tenth (above 1: it grows), and `league.weight_growth`, the same ratio of the "
+             "learned weights' norms (— where the law records none).", "",
+             "| robot | controller | drift | weight growth |", "| --- | --- | --- | --- |"]
+    for _, rec in lc.iterrows():
+        lines.append(f"| {rec['robot']} | {rec['controller']} | {fmt_interval(rec, 'drift')} | "
+                     f"{fmt_interval(rec, 'weight_growth')} |")
     return lines
 
 

@@ -18,7 +18,7 @@ from neurotrack.workflows.league.pool import map_jobs
 from neurotrack.workflows.league.spec import LeagueSpec, resolve
 from neurotrack.workflows.league.tuning import Tuned, doc_key
 
-ROW_VERSION = "league-rows/2"  # bump when the rows of a group are computed differently
+ROW_VERSION = "league-rows/3"  # bump when the rows of a group are computed differently
 
 
 @dataclass
@@ -81,6 +81,8 @@ def _group(e: Entrant, on: list[tuple[ReferenceDef, dict, Any]], conds: list[Con
     for ref, doc, base in on:
         hashes.append(table_hash(base))
         for cond in conds:
+            if cond.references and ref.name not in cond.references:
+                continue
             for s in range(spec.seeds):
                 rng = cell_rng(spec.seed, e, ref.name, cond.name, s)
                 pairs, why = cell_overrides(e, base, cond, seeded, peaks[f"{e.robot}|{ref.name}"], rng)

@@ -36,7 +36,7 @@ from neurotrack.infra.errors import ConfigError
 from neurotrack.results.result_set import result_row
 from neurotrack.results.runner import run_batch
 from neurotrack.services.validate import signature
-from neurotrack.workflows.league.metrics import league_columns
+from neurotrack.workflows.league.metrics import coordinates, drift_columns, league_columns
 from neurotrack.workflows.league.plan import Group, plan, with_tuned
 from neurotrack.workflows.league.pool import default_workers, map_jobs
 from neurotrack.workflows.league.spec import LeagueSpec, resolve
@@ -74,7 +74,9 @@ def run_group(g: Group) -> tuple[list[dict[str, Any]], float, float, float]:
             row = result_row(labels["pair"], r, labels)
             del row["label"]
             row["gains"] = g.entrant.gains
-            row.update(league_columns(row, tuple(sc.loop.plant.coordinate_names), tuple(r.inputs)))
+            names = tuple(sc.loop.plant.coordinate_names)
+            row.update(league_columns(row, names, tuple(r.inputs)))
+            row.update(drift_columns(r, coordinates(row, names), tuple(sc.loop.controller.learned)))
             row["notes"] = "; ".join(g.notes.get(labels["condition"], []))
             rows[i] = row
     return [r for r in rows if r is not None], compile_s, run_s, steps

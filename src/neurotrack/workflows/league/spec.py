@@ -57,7 +57,8 @@ def resolve(spec: LeagueSpec) -> tuple[Catalog, list[Condition], list[ReferenceD
     extra_c, extra_r = user_conditions(list(spec.user_conditions)), user_references(list(spec.user_references))
     conds = {**cat.conditions, **extra_c}
     refs = {**cat.references, **extra_r}
-    c_names = list(spec.conditions or (QUICK_CONDITIONS if spec.quick else cat.conditions))
+    c_names = list(spec.conditions or (QUICK_CONDITIONS if spec.quick else
+                                       [n for n, c in cat.conditions.items() if c.default]))
     r_names = list(spec.references or (QUICK_REFERENCES if spec.quick else cat.references))
     c_names += [n for n in extra_c if n not in c_names]
     r_names += [n for n in extra_r if n not in r_names]
@@ -65,4 +66,8 @@ def resolve(spec: LeagueSpec) -> tuple[Catalog, list[Condition], list[ReferenceD
         unknown = [n for n in names if n not in known]
         if unknown:
             raise ConfigError(f"{option}: unknown {', '.join(unknown)} (known: {', '.join(known)})")
+    for name in c_names:
+        unknown = [r for r in conds[name].references if r not in refs]
+        if unknown:
+            raise ConfigError(f"condition '{name}': references unknown {', '.join(unknown)} (known: {', '.join(refs)})")
     return Catalog(conds, refs, cat.seeded), [conds[n] for n in c_names], [refs[n] for n in r_names]

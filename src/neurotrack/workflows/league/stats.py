@@ -69,8 +69,9 @@ def cell_table(rows: pd.DataFrame) -> pd.DataFrame:
         for k in ("plant", "family", "gains_from"):
             rec[k] = g[k].iloc[0]
         div = g[PREFIX + "diverged"].to_numpy(bool)
-        for m in METRICS:
-            iv = interval(g[PREFIX + m].to_numpy(float), div)
+        for m in METRICS:  # a column a league of an earlier version did not write: NaN
+            values = g[PREFIX + m].to_numpy(float) if PREFIX + m in g else np.full(len(g), np.nan)
+            iv = interval(values, div)
             rec.update({f"{m}.median": iv.median, f"{m}.low": iv.low, f"{m}.high": iv.high})
         rec["n"], rec["diverged"] = len(g), int(div.sum())
         out.append(rec)
