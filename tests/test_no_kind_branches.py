@@ -8,7 +8,7 @@ from pathlib import Path
 
 import neurotrack
 import neurotrack.plants  # noqa: F401  (registers the plant kinds)
-from neurotrack.registry import kinds
+from neurotrack.registry import kinds, lookup
 
 SRC = Path(neurotrack.__file__).parent
 ABOVE_MODELS = ("sim", "scenarios", "workflows", "commands", "runtime", "envs")
@@ -43,3 +43,37 @@ def test_the_pattern_sees_the_branches_it_is_for() -> None:
         assert branch.search(text), text
     for text in ('Outline("mecanum-body", keys)', 'register("plant", "mecanum")', 'f"not a {kind}"'):
         assert not branch.search(text), text
+
+
+def _plant_specific_modules() -> set[str]:
+    """The modules of the registered plants and those named after one (``plants.mecanum``, ``tasks.mecanum_ik``:
+    a robot's own equations), under ``plants/`` and ``tasks/``."""
+    stems = {k.replace("-", "_") for k in kinds("plant")}
+    own = {lookup("plant", k).__module__ for k in kinds("plant")}
+    named = {f"neurotrack.{d}.{p.stem}" for d in ("plants", "tasks") for p in (SRC / d).glob("*.py")
+             if any(p.stem == s or p.stem.startswith(s + "_") for s in stems)}
+    return {m for m in own | named if m.startswith("neurotrack.")}
+
+
+def test_the_laws_import_no_plant_and_name_no_plant_kind() -> None:
+    """A law reads its model through the capabilities (``plants.capabilities``, the tasks): it imports no
+    plant's module nor a robot's own kinematics, and no string in it is a plant kind."""
+    import ast
+
+    specific = _plant_specific_modules()
+    assert {"neurotrack.plants.mecanum", "neurotrack.tasks.mecanum_ik", "neurotrack.plants.two_link_arm"} <= specific
+    registered = set(kinds("plant"))
+    found = []
+    for path in sorted((SRC / "controllers").rglob("*.py")):
+        rel = path.relative_to(SRC).as_posix()
+        for node in ast.walk(ast.parse(path.read_text(encoding="utf-8"))):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                mods = {node.module, *(f"{node.module}.{a.name}" for a in node.names)}
+            elif isinstance(node, ast.Import):
+                mods = {a.name for a in node.names}
+            else:
+                mods = set()
+            found += [f"{rel}:{node.lineno}: imports {m}" for m in sorted(mods & specific)]
+            if isinstance(node, ast.Constant) and isinstance(node.value, str) and node.value in registered:
+                found.append(f"{rel}:{node.lineno}: names the plant kind '{node.value}'")
+    assert found == [], "plant-specific code in the laws:\n" + "\n".join(found)

@@ -114,6 +114,9 @@ def test_tuned_defaults_stay_on_their_plants():
         "excitation": {"amplitude": [2.0, 1.0], "f_min": 0.05, "f_max": 2.0}}
     assert subsystem("dnn-plant").defaults == {
         "network": {"lam": [3.0, 6.0]}, "gains": {"alpha1": 4.0, "alpha2": 3.0}, "excitation": {"amplitude": 3.0}}
+    assert subsystem("two-link-arm").defaults == {
+        "network": {"lam": 60.0}, "gains": {"eta": 20.0},
+        "excitation": {"amplitude": [1.0, 1.0], "f_min": 0.05, "f_max": 2.0}}
 
 
 def test_a_plant_without_an_identifiable_subsystem_is_refused():
@@ -153,3 +156,50 @@ def test_identifier_runs_on_mecanum_through_its_voltage_map(new_plant_reports):
     ident = rep["identification"]
     assert np.isfinite(ident["norm_last_third"]) and falling(rep)
     assert ident["norm_last_third"] < 0.5 * ident["norm_first_third"]
+
+
+# --- on the two-link arm with its own defaults (``TwoLinkArm.identifier_defaults``) --------------------------
+ARM_STATES = ("q1", "q2", "dq1", "dq2")
+
+
+def _quarters(rec: dict[str, np.ndarray], prefix: str) -> tuple[float, float]:
+    """‖·‖ RMS over the first and the last quarter of the run."""
+    a = np.stack([rec[f"{prefix}{n}"] for n in ARM_STATES], axis=1)
+    k = len(a) // 4
+    return float(np.sqrt(np.mean(np.sum(a[:k] ** 2, 1)))), float(np.sqrt(np.mean(np.sum(a[-k:] ** 2, 1))))
+
+
+def identifies_the_arm(rec: dict[str, np.ndarray]) -> bool:
+    """e_id falls: its last-quarter RMS is below a fifth of its first quarter's and below a quarter of the
+    state's own RMS over the last quarter (W frozen at 0: e_id ≈ −x, falling only as the swing decays)."""
+    if not all(np.all(np.isfinite(rec[f"eid_{n}"])) for n in ARM_STATES):
+        return False
+    first, last = _quarters(rec, "eid_")
+    return last < 0.2 * first and last < 0.25 * _quarters(rec, "")[1]
+
+
+@pytest.fixture(scope="module")
+def arm_runs():
+    """60 s of the identify workflow's learning run on the arm (the arm's defaults), the W law and its mutants."""
+    from neurotrack.controllers.subsystems import subsystem
+    from neurotrack.scenarios.loader import find_scenario
+
+    doc = find_scenario("arm-mlp-lewis")
+    for key in ("variants", "tune"):
+        doc.pop(key, None)
+    doc["controller"] = {"kind": "dnn-identifier", **subsystem("two-link-arm").defaults}
+    doc["sim"] = {**doc["sim"], "t_final": 60.0}
+    loop = build_scenario(doc, source="arm-mlp-lewis").loop
+    return mutant_records("W", loop.plant, loop.controller, loop.reference, loop.sim)
+
+
+def test_the_identifier_learns_the_arm_with_its_defaults(arm_runs):
+    rec = arm_runs["W", CORRECT]
+    assert identifies_the_arm(rec)
+    first, last = _quarters(rec, "eid_")
+    assert last < 0.45 and last < 0.12 * first   # measured 3.4 → 0.33
+
+
+@pytest.mark.parametrize("mutant", sorted(MUTANTS))
+def test_a_flipped_or_frozen_law_does_not_learn_the_arm(arm_runs, mutant):
+    assert not identifies_the_arm(arm_runs["W", mutant])

@@ -8,7 +8,7 @@ import pytest
 from mutation import CORRECT, MUTANTS, lyapunov_holds, mutant_records
 
 from neurotrack.controllers.tlnac import tanh_forward
-from neurotrack.controllers.tlnac_wheels import TLNACWheels, desired_wheel_rates
+from neurotrack.controllers.tlnac_wheels import TLNACWheels
 from neurotrack.description import build, param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.metrics import lyapunov_metrics
@@ -19,6 +19,7 @@ from neurotrack.references.paths import Circle
 from neurotrack.results.runner import run_scenario
 from neurotrack.scenarios import load_scenario
 from neurotrack.sim import SimSettings
+from neurotrack.tasks.actuator_space import actuator_demands
 from neurotrack.workflows.explog import load_log, replay_controller
 
 DESIRED = np.array([5.840, 10.915, 10.915, 5.840])
@@ -157,7 +158,7 @@ class NetworkWheels(Plant):
         return jnp.concatenate([jnp.asarray(self.rate0, float), jnp.zeros(4)])
 
     def desired(self, t):
-        return desired_wheel_rates(RefView(self.path, jnp.zeros(0), t), self.model)
+        return actuator_demands(self.model, RefView(self.path, jnp.zeros(0), t))
 
     def dynamics(self, x, u, t):
         e = self.desired(t) - x[:4]
@@ -187,7 +188,7 @@ def mutation_runs():
     dV = 0.3 * rng.normal(size=(3, N_HIDDEN))
     path = Circle(phase0=np.pi / 2, direction=-1.0, heading="spin", heading_rate=-2 * np.pi / 15)
     model = Mecanum()
-    wd = np.asarray(desired_wheel_rates(RefView(path, jnp.zeros(0), jnp.zeros(())), model))
+    wd = np.asarray(actuator_demands(model, RefView(path, jnp.zeros(0), jnp.zeros(()))))
     sim = SimSettings(t_final=2.0, dt=1e-3, record_dt=1e-2, lyapunov_rate=True)
     setups = {"W": (V_W, {"Gamma_W": 50.0, "Gamma_V": 0.0}, V_W, np.zeros((4, N_HIDDEN))),
               "V": (V_star, {"Gamma_W": 0.0, "Gamma_V": 20.0}, V_star + dV, W_star)}

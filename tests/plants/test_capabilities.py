@@ -233,6 +233,72 @@ def test_a_plant_that_declares_a_capability_it_does_not_write_is_refused_when_it
     assert "half" not in kinds("plant") and "misnamed" not in kinds("plant")
 
 
+ENCODED = [k for k in kinds("plant") if issubclass(lookup("plant", k), MotorDriven)
+           and lookup("plant", k).actuator_names]
+
+
+def test_the_mecanum_robot_offers_the_actuator_space_task():
+    assert ENCODED == ["mecanum"]
+    assert lookup("plant", "mecanum").actuator_names == ("w1", "w2", "w3", "w4")
+
+
+@pytest.mark.parametrize("kind", ENCODED)
+def test_actuator_rates_are_the_encoders_and_conjugate_to_the_inputs(kind):
+    """ω = Jₐ(q)ν is what the encoders measure, and the power of the commands is Σ k_i u_i ω_i: B(q)ᵀν = Kω
+    with K diagonal and the same at every point (virtual work through the transmission)."""
+    plant = model_plant(kind)
+    gains = []
+    for x, _ in random_points(plant, 11):
+        q, nu = plant.coordinates(x)
+        w = np.asarray(plant.actuator_rates(q, nu))
+        assert w.shape == (plant.n_actuators,) == (len(plant.input_names),)
+        assert_close(plant.measured_actuator_rates(plant.measure(x)), w, rtol=1e-14)
+        gains.append(np.asarray(plant.input_matrix(q)).T @ np.asarray(nu) / w)
+    assert_close(gains, np.broadcast_to(gains[0], np.shape(gains)), rtol=1e-10)
+
+
+@pytest.mark.parametrize("kind", ENCODED)
+def test_actuator_model_keys_are_what_actuator_rates_read(kind):
+    """``actuator_model_keys`` name the fields ``actuator_rates`` reads (the model of a per-actuator law)."""
+    plant = model_plant(kind)
+    x = next(random_points(plant, 12))[0]
+    q, nu = plant.coordinates(x)
+    reads = set()
+    for f in dataclasses.fields(plant):
+        value = getattr(plant, f.name)
+        if f.metadata.get("static", False) or not np.issubdtype(np.asarray(value).dtype, np.floating):
+            continue
+        value = jnp.asarray(value, float)
+        tangent = jax.jvp(lambda v, name=f.name: dataclasses.replace(plant, **{name: v}).actuator_rates(q, nu),
+                          (value,), (jnp.ones_like(value),))[1]
+        if float(jnp.max(jnp.abs(tangent))) > 0:
+            reads.add(f.name)
+    assert reads == set(type(plant).actuator_model_keys)
+
+
+def test_a_plant_that_names_encoders_without_writing_their_rates_is_refused() -> None:
+    from neurotrack.description import system
+    from neurotrack.registry import register
+
+    mecanum = lookup("plant", "mecanum")
+
+    @system
+    class Encoders(mecanum):
+        pass
+
+    Encoders.actuator_rates = MotorDriven.actuator_rates
+    with pytest.raises(TypeError, match="plant 'encoders': declares capabilities without writing actuator_rates"):
+        register("plant", "encoders")(Encoders)
+
+    @system
+    class Misnamed(mecanum):
+        actuator_model_keys = ("wheel_radius", "track")
+
+    with pytest.raises(TypeError, match="plant 'misnamed-encoders': actuator_model_keys names track, not fields"):
+        register("plant", "misnamed-encoders")(Misnamed)
+    assert "encoders" not in kinds("plant") and "misnamed-encoders" not in kinds("plant")
+
+
 # finite limits where a plant's defaults have none, so that what saturate reads shows in its derivative
 LIMITED = {"two-link-arm": {"torque_limit": [5.0, 5.0]}}
 

@@ -92,12 +92,14 @@ class Controller:
     def model_keys_for(self, plant: Plant) -> tuple[str, ...]:
         """The model parameters the law reads on ``plant``: its own ``model_keys``; for a law that reads its
         model's dynamics, every parameter θ is made of (``theta_keys``); for a law that maps a generalised
-        force to the inputs through its model, what that map reads (``input_model_keys``); and for a law
-        behind the plant's task, what the task reads of the model (``twist_keys``)."""
+        force to the inputs through its model, what that map reads (``input_model_keys``); for a law
+        behind the plant's task, what the task reads of the model (``twist_keys``); and for a law behind the
+        actuator-space task, what the plant's actuator rates read (``actuator_model_keys``)."""
         dynamics = getattr(plant, "theta_keys", ()) if self.reads_model_dynamics else ()
         extra = getattr(plant, "input_model_keys", ()) if self.requires.mechanical else ()
         task = getattr(plant, "twist_keys", ()) if self.requires.task else ()
-        return tuple(dict.fromkeys((*self.model_keys, *dynamics, *extra, *task)))
+        actuators = getattr(plant, "actuator_model_keys", ()) if self.requires.actuator_speeds else ()
+        return tuple(dict.fromkeys((*self.model_keys, *dynamics, *extra, *task, *actuators)))
 
     def with_model(self, model: Plant) -> Controller:
         """This controller holding ``model`` as its belief of the plant."""

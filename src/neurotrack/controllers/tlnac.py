@@ -6,7 +6,7 @@ docs/papers.md).
     Ŵ' = Γ_W (Φ̂ − Φ̂' V̂ᵀ x) rᵀ                                                         # eq. (7b)
     V̂' = Γ_V x rᵀ Ŵᵀ Φ̂'                                                                # eq. (7c)
     v  = K_x α(r) + (‖Ẑ‖_F + Z_B)(K_y α(r) + K_z r),   α(r) = r/‖r‖, α(0) = 0            # eq. (8)
-    u  = (R_a/(K_a r_e)) (Eᵀ)⁺ R(θ)ᵀ τ          (the inverse of eq. (3)'s voltage map)
+    u  = B(q)⁺ τ = (R_a/(K_a r_e)) (Eᵀ)⁺ R(θ)ᵀ τ   (the model's input_for: the inverse of eq. (3)'s voltage map)
 
 Φ = tanh, Φ̂' = diag(1 − Φ̂²), Ẑ = blockdiag(Ŵ, V̂). ξ̇_d and ξ̈_d are exact (forward mode through the
 reference). The NN input is "selected heuristically" in the paper; the choice here (``network.inputs``):
@@ -29,8 +29,6 @@ the paper's laws have none (``leakage.mode = "none"``).
 
 from __future__ import annotations
 
-from typing import Any
-
 import jax
 import jax.numpy as jnp
 
@@ -45,7 +43,6 @@ from neurotrack.plants.capabilities import Mechanical
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
 from neurotrack.tasks.desired import desired_motion, motion_keys
-from neurotrack.tasks.mecanum_ik import rotation, transpose_pinv
 
 Array = jax.Array
 
@@ -96,12 +93,6 @@ def robust_term(r: Array, z_norm: Array, Kx: Array, Ky: Array, Kz: Array, ZB: Ar
     """v = K_x α(r) + (‖Ẑ‖_F + Z_B)(K_y α(r) + K_z r)   # eq. (8)"""
     a = alpha(r)
     return Kx * a + (z_norm + ZB) * (Ky * a + Kz * r)
-
-
-def voltages(model: Any, theta: Array, tau: Array) -> Array:
-    """u = (R_a/(K_a r_e)) (Eᵀ)⁺ R(θ)ᵀ τ: the least-norm voltages producing τ through eq. (3), by the
-    controller's model of the robot's geometry and motors."""
-    return mm(transpose_pinv(model.jacobian()), mm(rotation(theta).T, tau)) / model.voltage_gain()
 
 
 @register("controller", "tlnac")

@@ -1,7 +1,8 @@
 """Per-wheel TLNAC as run on the Nexus robot (López & Llama, sec. IV; the authors' firmware
 control_TLNAC_2.ino; docs/papers.md).
 
-For each wheel i, with desired speeds from the inverse kinematics of the reference, φ̇_d = E R(θ_d)ᵀ ξ̇_d:
+For each wheel i, with desired speeds from the plant's actuator-space task (``tasks.actuator_space``:
+ω_d = Jₐ(q_d)q̇_d; on the Mecanum robot the inverse kinematics of the reference, φ̇_d = E R(θ_d)ᵀ ξ̇_d):
 
     φ̃_i = φ_di − φ_i            (controller state: the integral of the speed error)
     r_i  = φ̃'_i + Λ φ̃_i,        Λ = K_p/K_v  (firmware: r = e + ki·∫e/kp)
@@ -25,9 +26,12 @@ with the new values, truncates it to an integer (int16) and clips it. ``output-f
 output from the state before the update (the continuous-time reading). The firmware's period 0.1 is
 hard-coded in its updates (``firmware.dt``), independent of the actual sample time.
 
-Reads only the encoder speeds φ̇ and the reference; its model (``controller.model.*``) is the geometry
-r, l1, l2 of the inverse kinematics. ``leakage.*`` (networks/leakage.py) adds σ-, e-modification (|r_i| as
-the error) or projection (‖Ŵ_i‖ ≤ W_max per wheel) to the laws; the firmware has none.
+Reads only the encoder speeds φ̇ (``MotorDriven.measured_actuator_rates``) and the reference; it needs a
+motor-driven plant that measures each motor's speed (``Requires(actuator_speeds=True)``), one loop a motor,
+and its model (``controller.model.*``) is what the plant's ``actuator_rates`` reads (``actuator_model_keys``:
+the geometry r, l1, l2 of the Mecanum robot's inverse kinematics). ``leakage.*`` (networks/leakage.py) adds
+σ-, e-modification (|r_i| as the error) or projection (‖Ŵ_i‖ ≤ W_max per wheel) to the laws; the firmware has
+none.
 
 Lyapunov candidate (per wheel, summed; a diagnostic): V = ½ m Σ r_i² + ½‖W̃‖²/Γ_W [+ ½‖Ṽ‖²/Γ_V while V̂ learns]
 with the ideal weights when given (``lyapunov.ideal_W/V``). m (``lyapunov.mass``) is the wheel's inertia over
@@ -46,20 +50,15 @@ from neurotrack.controllers.tlnac import tanh_forward, tlnac_rates
 from neurotrack.description import option, param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.networks.leakage import LeakageFields
-from neurotrack.plants.mecanum import Mecanum
+from neurotrack.plants.base import Plant
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
-from neurotrack.tasks.mecanum_ik import inverse_kinematics
+from neurotrack.tasks.actuator_space import actuator_errors
+from neurotrack.tasks.desired import motion_keys
 
 Array = jax.Array
 
 FIRMWARE_V = ((0.0975, 0.2785), (0.5469, 0.9575), (0.9649, 0.1576))  # inputs × hidden (transposed .ino v)
-
-
-def desired_wheel_rates(ref: RefView, model: Mecanum) -> Array:
-    """φ̇_d = E R(θ_d)ᵀ ξ̇_d by the model's geometry, with ξ̇_d exact by forward mode through the reference."""
-    pose, pose_rate = ref.rate(lambda s: s["pose"])
-    return inverse_kinematics(pose[2], pose_rate, model.wheel_radius, model.l1, model.l2)
 
 
 @register("controller", "tlnac-wheels")
@@ -77,7 +76,7 @@ class TLNACWheels(LeakageFields, Controller):
     learn_V: bool = option(False, key="network.learn_V", doc="true: eq. (7c) learns V̂ (commented out on the robot)")
     n_hidden: int = option(2, key="network.n_hidden", check="positive", doc="tanh hidden units per wheel")
     V0: Array = param(FIRMWARE_V, key="network.V0", shape=(3, -1), doc="V̂(0) (3 × hidden), same for every wheel")
-    W0: Array = param((), key="network.W0", doc="Ŵ(0) (4 × hidden, one row a wheel); empty: zeros (firmware)")
+    W0: Array = param((), key="network.W0", doc="Ŵ(0) (wheels × hidden, one row a wheel); empty: zeros (firmware)")
     pwm_min: float = param(0.0, key="firmware.pwm_min", doc="lower PWM clip (firmware: 0, no reverse)")
     pwm_max: float = param(254.0, key="firmware.pwm_max", check="positive", doc="upper PWM clip, counts")
     volts_at_max: float = param(12.0, key="firmware.volts_at_max", check="positive", doc="volts at pwm_max")
@@ -86,12 +85,10 @@ class TLNACWheels(LeakageFields, Controller):
                         doc="integrate ∫e and Ŵ before the output (firmware) or after")
     dt: float = param(0.1, key="firmware.dt", check="positive", doc="period hard-coded in the firmware's updates, s")
     lyap_mass: float = param(1.0, key="lyapunov.mass", check="nonneg", doc="m of ½ m Σ r_i²: J/k per wheel")
-    ideal_W: Array = param((), key="lyapunov.ideal_W", doc="ideal Ŵ (4 × hidden), if known (tests)")
-    ideal_V: Array = param((), key="lyapunov.ideal_V", doc="ideal V̂ (3 × hidden, or 4 × 3 × hidden), if known")
+    ideal_W: Array = param((), key="lyapunov.ideal_W", doc="ideal Ŵ (wheels × hidden), if known (tests)")
+    ideal_V: Array = param((), key="lyapunov.ideal_V", doc="ideal V̂ (3 × hidden, or wheels × 3 × hidden), if known")
 
-    requires = Requires(written_for=("mecanum",), why="the per-wheel firmware of a four-Mecanum-wheel robot")
-    reference_keys = ("pose",)
-    model_keys = ("wheel_radius", "l1", "l2")
+    requires = Requires(motor_driven=True, actuator_speeds=True)
     learned = ("W", "V")
     firmware_replay = True  # reads nothing but the wheel encoders: replayable on the Nexus robot's log
     ablations = {
@@ -101,19 +98,31 @@ class TLNACWheels(LeakageFields, Controller):
         "baseline": ("controller.network.enabled=false",),
     }
 
+    @property
+    def reference_keys(self) -> tuple[str, ...]:  # type: ignore[override]
+        """What the actuator-space task reads of the reference: the desired motion (a pose on the robot)."""
+        return ("pose",) if self.model is None else motion_keys(self.model)
+
+    @property
+    def n(self) -> int:
+        """Wheels (motors with an encoder): one loop each."""
+        return self.model.n_actuators  # type: ignore[union-attr]
+
     def validate(self, where: str) -> None:
         self.check_leakage(where)
-        for key, value, sizes in (("lyapunov.ideal_W", self.ideal_W, (4 * self.n_hidden,)),
-                                  ("network.W0", self.W0, (4 * self.n_hidden,)),
-                                  ("lyapunov.ideal_V", self.ideal_V, (3 * self.n_hidden, 12 * self.n_hidden))):
-            if jnp.size(value) and jnp.size(value) not in sizes:
-                raise ConfigError(f"{where}.{key}: expected {' or '.join(map(str, sizes))} numbers, "
-                                  f"got {jnp.size(value)}")
         if self.V0.shape[1] != self.n_hidden:
             raise ConfigError(f"{where}.network.V0: has {self.V0.shape[1]} hidden columns, "
                               f"network.n_hidden is {self.n_hidden}")
         if not float(self.pwm_min) < float(self.pwm_max):
             raise ConfigError(f"{where}.firmware.pwm_min: must be below pwm_max ({float(self.pwm_max)})")
+
+    def check_model(self, where: str) -> None:
+        n, h = self.n, self.n_hidden
+        for key, value, sizes in (("lyapunov.ideal_W", self.ideal_W, (n * h,)), ("network.W0", self.W0, (n * h,)),
+                                  ("lyapunov.ideal_V", self.ideal_V, (3 * h, 3 * n * h))):
+            if jnp.size(value) and jnp.size(value) not in sizes:
+                raise ConfigError(f"{where}.{key}: expected {' or '.join(map(str, sizes))} numbers, "
+                                  f"got {jnp.size(value)}")
 
     @property
     def Lam(self) -> Array:
@@ -121,13 +130,14 @@ class TLNACWheels(LeakageFields, Controller):
 
     def initial_state(self, y0: dict[str, Array]) -> dict[str, Array]:
         V0 = jnp.asarray(self.V0, float)
-        W0 = jnp.reshape(jnp.asarray(self.W0, float), (4, self.n_hidden)) if jnp.size(self.W0) else None
-        return {"phi_err": jnp.zeros(4), "W": jnp.zeros((4, self.n_hidden)) if W0 is None else W0,
-                "V": jnp.broadcast_to(V0, (4, *V0.shape))}
+        n = self.n
+        W0 = jnp.reshape(jnp.asarray(self.W0, float), (n, self.n_hidden)) if jnp.size(self.W0) else None
+        return {"phi_err": jnp.zeros(n), "W": jnp.zeros((n, self.n_hidden)) if W0 is None else W0,
+                "V": jnp.broadcast_to(V0, (n, *V0.shape))}
 
     def rates(self, W: Array, V: Array, X: Array, r: Array) -> tuple[Array, Array, Array]:
         """(Φ̂, Ŵ', V̂') for all wheels at once: the task-space law's eq. (7b)–(7c) (``tlnac.tlnac_rates``)
-        applied to each wheel's one-output network; X is 4 × 3 (one x_i per row)."""
+        applied to each wheel's one-output network; X is n × 3 (one x_i per row)."""
 
         def wheel(W_i: Array, V_i: Array, x_i: Array, r_i: Array) -> tuple[Array, Array, Array]:
             phi = tanh_forward(W_i[:, None], V_i, x_i)[1]
@@ -145,15 +155,14 @@ class TLNACWheels(LeakageFields, Controller):
 
     def step(self, c: dict[str, Array], y: dict[str, Array], ref: RefView
              ) -> tuple[Array, dict[str, Array], dict[str, Array]]:
-        wd = desired_wheel_rates(ref, self.model)
-        e = wd - y["wheel_rates"]                                  # φ̃'_i, speed error
+        wd, e = actuator_errors(self.model, y, ref)                 # φ̇_d and φ̃'_i, the speed error
         first = self.order == "update-first"
         phi_err = c["phi_err"] + self.dt * e if first else c["phi_err"]
         r = e + self.Lam * phi_err
-        X = jnp.stack([phi_err, e, jnp.ones(4)], axis=1)            # x_i = [φ̃_i, φ̃'_i, 1]
+        X = jnp.stack([phi_err, e, jnp.ones(self.n)], axis=1)       # x_i = [φ̃_i, φ̃'_i, 1]
         phi, Wdot, Vdot = self.rates(c["W"], c["V"], X, r)
         W = c["W"] + self.dt * Wdot if first else c["W"]
-        f = jnp.sum(phi * W, axis=1) if self.enabled else jnp.zeros(4)
+        f = jnp.sum(phi * W, axis=1) if self.enabled else jnp.zeros(self.n)
         counts = f + self.Kv * r + self.E * jnp.sign(r)
         if self.quantize:
             counts = jnp.trunc(jnp.clip(counts, -32768.0, 32767.0))   # int16 tao = float (C truncation)
@@ -172,12 +181,12 @@ class TLNACWheels(LeakageFields, Controller):
         h = self.dt if self.order == "update-first" else sample_time
         return jax.tree_util.tree_map(lambda a, b: a + h * b, c, cdot)
 
-    def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Mecanum) -> Array:
-        e = desired_wheel_rates(ref, self.model) - y["wheel_rates"]
+    def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Plant) -> Array:
+        e = actuator_errors(self.model, y, ref)[1]
         r = e + self.Lam * c["phi_err"]
         V = 0.5 * self.lyap_mass * jnp.sum(r * r) + ideal_weight_term(self.ideal_W, c["W"], self.Gamma_W)
         if self.learn_V and jnp.size(self.ideal_V):
             ideal_V = jnp.broadcast_to(jnp.reshape(jnp.asarray(self.ideal_V, float), (-1, 3, self.n_hidden)),
-                                       (4, 3, self.n_hidden))
+                                       (self.n, 3, self.n_hidden))
             V = V + ideal_weight_term(ideal_V, c["V"], self.Gamma_V)
         return V

@@ -20,7 +20,11 @@ platform's world-to-body rotation). *Unicycle* — the pose (x, y, θ) moves as 
 (v, ω) is a fixed linear map of ν, the property Kanayama's and the Lyapunov-sinc kinematic laws rely on.
 
 *MotorDriven* — u are actuator commands (armature voltage, PWM counts), not torques: the actuator model
-of the plant turns them into generalised force.
+of the plant turns them into generalised force. A plant that also measures each motor's speed (an encoder a
+motor) offers the actuator-space task a per-actuator speed loop runs behind (``tasks.actuator_space``): the
+actuator rates ω = Jₐ(q)ν, the rates conjugate to the motor torques τ_m under the transmission τ = Jₐ(q)ᵀτ_m
+(virtual work: τ_mᵀω = τᵀν). With B(q) = Jₐ(q)ᵀK, K the diagonal gain from command to motor torque,
+ω = K⁻¹B(q)ᵀν: the power uᵀBᵀν the commands put in is Σ k_i u_i ω_i.
 
 Actuation: ``fully_actuated`` is Drake's test — as many independent inputs as velocities and as many
 velocities as coordinates (rank B = dim ν = dim q). ``velocity_actuated`` only asks rank B = dim ν: the
@@ -63,15 +67,16 @@ class Mechanical:
         if not cls.velocity_names or not cls.coordinate_names:
             raise TypeError(f"plant '{kind}': a Mechanical plant names its coordinates and velocities")
         fields = {f.name for f in dataclasses.fields(cls)} if dataclasses.is_dataclass(cls) else set()
-        for attr in ("input_model_keys", "theta_keys", "twist_keys", "limit_keys"):
+        for attr in ("input_model_keys", "theta_keys", "twist_keys", "limit_keys", "actuator_model_keys"):
             unknown = [k for k in getattr(cls, attr, ()) if k not in fields]
             if unknown:
                 raise TypeError(f"plant '{kind}': {attr} names {', '.join(unknown)}, not fields of the plant")
         missing = [m for m in ABSTRACT if getattr(cls, m) is getattr(Mechanical, m)]
         missing += [m for m in ("body_twist", "velocity_from_twist")
                     if issubclass(cls, Unicycle) and getattr(cls, m) is getattr(Unicycle, m)]
-        missing += ["drive_force"] if issubclass(cls, MotorDriven) and cls.drive_force is MotorDriven.drive_force \
-            else []
+        if issubclass(cls, MotorDriven):
+            written = ("drive_force", *(("actuator_rates", "measured_actuator_rates") if cls.actuator_names else ()))
+            missing += [m for m in written if getattr(cls, m) is getattr(MotorDriven, m)]
         if missing:
             raise TypeError(f"plant '{kind}': declares capabilities without writing {', '.join(missing)}")
 
@@ -230,13 +235,35 @@ class Unicycle(Nonholonomic):
 
 class MotorDriven:
     """u are actuator commands (``command_unit``: 'V' for armature voltage, 'count' for PWM), turned into
-    generalised force by the plant's motor model ``drive_force(x, u)``."""
+    generalised force by the plant's motor model ``drive_force(x, u)``.
+
+    A plant whose motors each carry an encoder names them in ``actuator_names`` (one a motor, in the order of
+    its inputs) and writes ``actuator_rates`` (ω = Jₐ(q)ν, from its kinematics) and ``measured_actuator_rates``
+    (ω as the measurement carries it); ``actuator_model_keys`` are the parameters ``actuator_rates`` reads,
+    part of the model of a law behind the actuator-space task (as ``Unicycle.twist_keys`` for Kanayama's)."""
 
     command_unit: ClassVar[str] = "V"
+    actuator_names: ClassVar[tuple[str, ...]] = ()       # one a motor whose speed is measured; empty: none is
+    actuator_model_keys: ClassVar[tuple[str, ...]] = ()  # the parameters ``actuator_rates`` reads
 
     def drive_force(self, x: Array, u: Array) -> Array:
         """The generalised force the actuators put on the plant under commands u in state x."""
         raise NotImplementedError
+
+    def actuator_rates(self, q: Array, nu: Array) -> Array:
+        """ω = Jₐ(q)ν: the motors' rates (at the output of their gears) when the plant moves at ν in
+        configuration q (= K⁻¹B(q)ᵀν, module docstring)."""
+        raise NotImplementedError
+
+    def measured_actuator_rates(self, y: dict[str, Array]) -> Array:
+        """ω as the measurement ``y`` carries it (the encoders): all a per-actuator speed loop reads of the
+        plant's motion."""
+        raise NotImplementedError
+
+    @property
+    def n_actuators(self) -> int:
+        """The number of motors whose speed is measured (0: none)."""
+        return len(self.actuator_names)
 
 
 ABSTRACT = ("coordinates", "measured", "base_parameters", "rigid_body_force", "input_matrix")

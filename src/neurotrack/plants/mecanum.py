@@ -43,7 +43,7 @@ from neurotrack.plants.drawing import MecanumBody
 from neurotrack.plants.friction import viscous_coulomb
 from neurotrack.plants.message_layout import WORLD, MessageLayout
 from neurotrack.registry import register
-from neurotrack.tasks.mecanum_ik import jacobian, rotation, transpose_pinv
+from neurotrack.tasks.mecanum_ik import inverse_kinematics, jacobian, rotation, transpose_pinv
 
 Array = jax.Array
 
@@ -134,6 +134,8 @@ class Mecanum(Mechanical, Nonholonomic, MotorDriven, Plant):
     base_parameter_names = ("mass", "yaw_inertia", "reflected_inertia", "damping")
     full_input_rank = True  # B = (K_a r_e/R_a) R Eᵀ has rank 3: fully actuated, holonomic
     command_unit = "V"
+    actuator_names = WHEEL_NAMES  # an encoder a wheel: the per-wheel firmware's speed loops
+    actuator_model_keys = ("wheel_radius", "l1", "l2")  # what φ̇ = E R(θ)ᵀ ξ̇ reads
     input_model_keys = ("wheel_radius", "l1", "l2", "K_a", "gear_ratio", "R_a")  # what the voltage map reads
     theta_keys = ("wheel_radius", "l1", "l2", "m1", "m2", "J1", "J2", "J3", "J_m", "gear_ratio", "K_a", "K_b", "R_a",
                   "k_v")  # what θ and E read
@@ -284,6 +286,15 @@ class Mecanum(Mechanical, Nonholonomic, MotorDriven, Plant):
     def input_for(self, q: Array, force: Array) -> Array:
         """The least-norm voltages u = (R_a/(K_a r_e)) (Eᵀ)⁺ R(θ)ᵀ τ (as the TLNAC law maps τ to u)."""
         return mm(transpose_pinv(self.jacobian()), mm(rotation(q[2]).T, force)) / self.voltage_gain()
+
+    # --- MotorDriven: the wheels' rates, for the per-wheel speed loops ----------------------------------
+    def actuator_rates(self, q: Array, nu: Array) -> Array:
+        """φ̇ = E R(θ)ᵀ ξ̇, the inverse kinematics (sec. II): Bᵀξ̇ = (K_a r_e/R_a) φ̇, by virtual work."""
+        return inverse_kinematics(q[2], nu, self.wheel_radius, self.l1, self.l2)
+
+    def measured_actuator_rates(self, y: dict[str, Array]) -> Array:
+        """The wheel encoders' φ̇."""
+        return y["wheel_rates"]
 
     def coordinates(self, x: Array) -> tuple[Array, Array]:
         return x[:3], x[3:6]

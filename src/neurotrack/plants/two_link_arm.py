@@ -105,6 +105,16 @@ class TwoLinkArm(Mechanical, Plant):
                             "viscous_1", "viscous_2", "coulomb_1", "coulomb_2")
     theta_keys = ("m1", "m2", "a1", "a2", "g", "payload", "friction_viscous", "friction_coulomb",
                   "coulomb_eps")  # the fields θ is made of
+    # dnn-identifier (rnn form on (q, q̇), Pérez et al. 2013): λ = 60, η = 20 instead of the generic 20 / 50;
+    # torques 1 N m on each joint, 0.05–2 Hz (larger ones add to what the network's unit input gain Ω = [0; I]
+    # cannot represent, M⁻¹(q) ≠ I, and drive the elbow chaotic). Measured (60 s from q0 = (0.5, 0), excitation
+    # seeds 0/1/2): ‖e_id‖ RMS first quarter 3.4/3.1/4.6 → last quarter 0.33/0.35/0.63 (W frozen at 0: 6.2 →
+    # 2.0); held-out error over the untrained network's q1 0.26/0.44/0.27, dq1 0.55/0.55/0.51, dq2 0.73/0.83/0.76
+    # (generic settings: q1 0.31/0.79/0.82, dq1 0.64/0.65/0.99, dq2 0.75/1.14/0.83). The arm falls and swings
+    # q1 from 0.5 to −3.7 rad and back: four tanh features fit it only so far, and q2's held-out error follows
+    # the elbow's chaos (tests/controllers/test_dnn_identifier.py: e_id falls tenfold, a flipped or frozen W not).
+    identifier_defaults = {"network": {"lam": 60.0}, "gains": {"eta": 20.0},
+                           "excitation": {"amplitude": [1.0, 1.0], "f_min": 0.05, "f_max": 2.0}}
     # JointState: joint1, joint2 with positions q and velocities q̇ (the measurement's "q" and "nu")
     message_layout = MessageLayout(joint_key="q", joint_velocity_key="nu", joint_names=("joint1", "joint2"),
                                    joint_fields=BOTH)

@@ -38,6 +38,15 @@ def gives_joint_motion(sample_keys: tuple[str, ...]) -> bool:
     return all(k in sample_keys for k in JOINT_KEYS)
 
 
+def desired_velocity(ref: RefView) -> tuple[Array, Array]:
+    """(q_d, q̇_d): the reference's joint motion where it gives one, else its pose and the pose's exact rate
+    (forward mode, as ``desired_pose`` without the second rate)."""
+    if gives_joint_motion(ref.reference.sample_keys):
+        s = ref.sample()
+        return s["q"], s["dq"]
+    return ref.rate(lambda s: s["pose"])
+
+
 def desired_motion(ref: RefView) -> tuple[Array, Array, Array]:
     """(q_d, q̇_d, q̈_d): the reference's joint motion where it gives one, else its pose's."""
     if gives_joint_motion(ref.reference.sample_keys):
