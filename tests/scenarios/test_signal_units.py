@@ -1,6 +1,11 @@
 """One Signals table a plant declares (issue 22): the unit of every signal every bundled scenario records,
 pinned as the four unit tables (plotting, result_set, runtime/units, export) resolved it before they were
-merged, and the signals the derivation rules newly know listed apart."""
+merged, and the signals the derivation rules newly know listed apart.
+
+Since the columns are declared (``ClosedLoop.columns``: the engine, the reference and the controller declare
+each column's role and unit), every unit the tables left unknown (None) is declared (``DECLARED``), every unit
+they knew is kept — but one, ``CORRECTED`` — and the name-based derivation stays as the fallback of a run
+directory written before (``unit_from_name``), pinned as it was."""
 
 from __future__ import annotations
 
@@ -10,7 +15,7 @@ import pytest
 
 import neurotrack.plants  # noqa: F401  (the bundled plants register themselves)
 from neurotrack.description import build
-from neurotrack.plants.signals import UNITS, Signal, Signals
+from neurotrack.plants.signals import MIXED, UNITS, Signal, Signals
 from neurotrack.registry import kinds, lookup
 from neurotrack.results.plotting import axis_label, input_limits, signal_unit
 from neurotrack.results.result_set import UNITS as RESULT_SET_UNITS
@@ -121,6 +126,45 @@ GAINED = {
 }
 
 
+# --- the units declared for what the tables above left unknown (None) -------------------------------------------
+# the task error e1, e2 (e3) is in the coordinates' units (Kanayama's e_p in the robot frame: m, m, rad); a force
+# along a velocity in N or N m; a norm in the unit its entries share (MIXED where they differ: rad and rad/s);
+# a weight, a flag, a ratio "1"; a Lyapunov candidate MIXED (½ rᵀMr plus weight terms); PWM counts "count"
+_ARM_TASK = {"e1": "rad", "e2": "rad", "f_dq1": "N m", "f_dq2": "N m", "lyapunov": MIXED, "nu_r_dq1": "rad/s",
+             "nu_r_dq2": "rad/s"}
+_ARM_CT = {**_ARM_TASK, "norm_r": "rad/s", "r_dq1": "rad/s", "r_dq2": "rad/s"}
+_THETA = {"inertia_1": "kg m^2", "inertia_2": "kg m^2", "inertia_12": "kg m^2", "gravity_1": "N m",
+          "gravity_2": "N m", "viscous_1": "N m s", "viscous_2": "N m s", "coulomb_1": "N m", "coulomb_2": "N m"}
+_MECANUM = {"lyapunov": MIXED, "norm_V": "1", "norm_W": "1"}
+_WHEELS = {**_MECANUM, **{f"{k}{i}": u for i in range(1, 5)
+                          for k, u in (("f", "count"), ("pwm", "count"), ("r", "rad/s"), ("wd", "rad/s"))}}
+_PENDULUM = {"lyapunov": MIXED, "norm_W": "1", "norm_e": MIXED, "norm_wper": MIXED}
+_UNICYCLE_TASK = {"e1": "m", "e2": "m", "e3": "rad", "lyapunov": MIXED}
+_DNN_INDIRECT = {**_UNICYCLE_TASK, "V_kin": MIXED, "closed": "1", "et_omega": "rad/s", "et_v": "m/s", "force": "N",
+                 "moment": "N m", "norm_Wf": "1", "norm_Wg": "1", "norm_eid": MIXED, "norm_et": MIXED,
+                 "proj_removed": "1/s", "wg_1": "1", "wg_2": "1", "xhat_omega": "rad/s", "xhat_v": "m/s"}
+_MLP_CT = {**_UNICYCLE_TASK, "norm_V": "1", "norm_W": "1"}
+_TORQUE_RBF = {**_UNICYCLE_TASK, "norm_W": "1", "norm_ec": "rad/s", "norm_p_hat": "kg m^2", "p_hat1": "kg m^2",
+               "p_hat2": "kg m^2", "p_hat3": "kg m^2", "w11": "1", "w12": "1", "w21": "1", "w22": "1"}
+_DECLARED_BY_TABLE = {
+    id(ARM_COMPUTED_TORQUE): _ARM_CT, id(ARM_DOB): _ARM_CT,
+    id(ARM_PID): {**_ARM_CT, "windup": "rad/s^2", "z_dq1": "rad/s s", "z_dq2": "rad/s s"},
+    id(ARM): {"e1": "rad", "e2": "rad", "lyapunov": MIXED, "norm_V": "1", "norm_W": "1"},
+    id(ARM_SLIDING_MODE): {**_ARM_TASK, "norm_s": "rad/s", "s_over_phi": "1"},
+    id(ARM_SLOTINE_LI): {**_ARM_TASK, "norm_s": "rad/s", **{f"theta_hat_{k}": u for k, u in _THETA.items()}},
+    id(MECANUM): _MECANUM, id(MECANUM_WHEELS): _WHEELS, id(PENDULUM): _PENDULUM, id(DNN_INDIRECT): _DNN_INDIRECT,
+    id(MLP_CT): _MLP_CT, id(TORQUE_RBF): _TORQUE_RBF,
+}
+DECLARED = {name: _DECLARED_BY_TABLE[id(table)] for name, table in BEFORE.items()}
+# a unit the old tables knew and had wrong: TLNAC's v_norm = ‖v‖ of its robust term v (eq. 8), a force added to τ
+# (eq. 7a) — N along x, y and N m about θ — not a speed (UNITS said "m/s")
+CORRECTED = {s: {"v_norm": MIXED} for s in ("mecanum-tlnac", "mecanum-tlnac-tuned")}
+
+
+def _declared(name: str) -> dict[str, str]:
+    return {**BEFORE[name], **GAINED.get(name, {}), **DECLARED[name], **CORRECTED.get(name, {})}
+
+
 def _plant(kind: str):
     return build(lookup("plant", kind), {}, "plant")
 
@@ -130,11 +174,29 @@ def test_every_bundled_scenario_is_pinned():
 
 
 @pytest.mark.parametrize("name", sorted(BEFORE))
-def test_the_unit_of_every_recorded_signal_is_kept(name):
+def test_every_recorded_signal_declares_its_unit_and_keeps_the_known_ones(name):
+    loop = load_scenario(name).loop
+    columns = loop.columns()
+    declared = _declared(name)
+    assert set(loop.signal_names()) == set(declared)      # a new signal: pin its unit here
+    assert {n: columns[n].unit for n in loop.signal_names()} == declared
+    assert None not in declared.values()                                 # no unknown unit left
+    known = {n: u for n, u in {**BEFORE[name], **GAINED.get(name, {})}.items() if u is not None}
+    kept = {n: u for n, u in known.items() if n not in CORRECTED.get(name, {})}
+    assert {n: columns[n].unit for n in kept} == kept
+    # an axis prints the declared unit, none for "1" or a mixed sum
+    assert {n: signal_unit(n, columns) for n in columns} == {n: None if u in ("1", MIXED) else u
+                                                             for n, u in declared.items()}
+    assert not set(DECLARED[name]) - {n for n, u in BEFORE[name].items() if u is None}   # only the unknown ones
+
+
+@pytest.mark.parametrize("name", sorted(BEFORE))
+def test_the_name_fallback_of_an_old_run_directory_is_kept(name):
+    """A run directory without declared columns: units from the plant's table and the names, as before (only
+    the wrong ``v_norm`` is no longer given)."""
     loop = load_scenario(name).loop
     plant = loop.plant
-    expected = {**BEFORE[name], **GAINED.get(name, {})}
-    assert set(loop.signal_names()) == set(expected)      # a new signal: pin its unit here
+    expected = {**BEFORE[name], **GAINED.get(name, {}), **{n: None for n in CORRECTED.get(name, {})}}
     assert {n: signal_unit(n, plant) for n in loop.signal_names()} == expected
     signals = plant.signals()
     assert {n: signal_unit(n, signals) for n in loop.signal_names()} == expected   # the table or the plant

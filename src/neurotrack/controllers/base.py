@@ -7,8 +7,9 @@ instance of the plant's own class, filled from the scenario's nominal plant when
 parameters its class declares in ``model_keys``. The laws see the plant only through ``measure``.
 
 ``step`` returns the plant input u, the time derivative of the controller's state pytree and named
-scalar signals to record. In continuous mode the engine integrates that derivative with the plant;
-in sampled mode ``update`` advances it once per sample period (forward Euler by default, as firmware).
+scalar signals to record; ``declared_signals`` declares each of them (role, unit). In continuous mode the
+engine integrates that derivative with the plant; in sampled mode ``update`` advances it once per sample
+period (forward Euler by default, as firmware).
 ``lyapunov`` is a diagnostic: the loop hands it the true plant, which the candidate may read.
 
 *Learned laws and their mutations.* ``learned`` names the state entries whose rates are learning laws
@@ -38,6 +39,7 @@ import numpy as np
 from neurotrack.controllers.requirements import Requires
 from neurotrack.description import param, system
 from neurotrack.plants.base import Plant
+from neurotrack.plants.signals import Signal
 from neurotrack.references.base import RefView
 
 Array = jax.Array
@@ -112,6 +114,12 @@ class Controller:
 
     def step(self, c: State, y: dict[str, Array], ref: RefView) -> tuple[Array, State, dict[str, Array]]:
         raise NotImplementedError
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        """Every signal ``step`` records, with its role and unit (``neurotrack.controllers.declared``): static,
+        from the settings and the model's Signals table. Each law declares its own (tests check the set is
+        exactly what ``step`` records); a law that declares nothing leaves its signals' units unknown."""
+        return ()
 
     def update(self, c: State, cdot: State, sample_time: float) -> State:
         """Discrete update of the controller state over one sample period."""

@@ -31,12 +31,15 @@ import jax.numpy as jnp
 
 from neurotrack._ops.smallmat import mm
 from neurotrack.controllers.base import Controller, norm
+from neurotrack.controllers.declared import forces, norm_of, per_velocity
 from neurotrack.controllers.requirements import Requires
 from neurotrack.controllers.task_loop import TaskLoop
 from neurotrack.description import param, system
 from neurotrack.plants.capabilities import Mechanical
+from neurotrack.plants.signals import Signal
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.tasks.demands import error_signals
 
 Array = jax.Array
 
@@ -76,6 +79,11 @@ class ComputedTorque(TaskLoop, Controller):
                    **{f"e{i + 1}": d.error[i] for i in range(d.error.shape[0])},
                    **{n: tau[i] for i, n in enumerate(self.model.force_names)}, "norm_r": norm(r)}
         return self.model.input_for(q, tau), {}, signals
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        model, r = self.model, per_velocity(self.model, "r_")
+        return (*per_velocity(model, "nu_r_", "command"), *r, *error_signals(model), *forces(model),
+                norm_of("norm_r", r))
 
     def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Mechanical) -> Array:
         """½ rᵀ M r with the true M (a diagnostic): non-increasing with the exact model and no disturbance."""

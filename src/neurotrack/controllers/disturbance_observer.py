@@ -70,10 +70,13 @@ import jax.numpy as jnp
 from neurotrack._ops.smallmat import mm
 from neurotrack.controllers.base import norm
 from neurotrack.controllers.computed_torque import ComputedTorque
+from neurotrack.controllers.declared import forces, norm_of, per_velocity
 from neurotrack.description import param, system
 from neurotrack.plants.capabilities import Mechanical, Nonholonomic, Unicycle
+from neurotrack.plants.signals import Signal, force_along
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.tasks.demands import error_signals
 from neurotrack.tasks.unicycle import pose_rate
 
 Array = jax.Array
@@ -131,3 +134,8 @@ class ComputedTorqueDOB(ComputedTorque):
                    **{n: tau[i] for i, n in enumerate(model.force_names)},
                    **{f"d_hat_{n}": d_hat[i] for i, n in enumerate(names)}, "norm_r": norm(r)}
         return model.input_for(q, tau), {"z": self.law_rate("z", z_dot)}, signals
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        model, r = self.model, per_velocity(self.model, "r_")
+        return (*per_velocity(model, "nu_r_", "command"), *r, *error_signals(model), *forces(model),
+                *per_velocity(model, "d_hat_", unit=force_along), norm_of("norm_r", r))

@@ -20,6 +20,7 @@ import jax
 import jax.numpy as jnp
 
 from neurotrack.controllers.base import Controller, ideal_weight_term, norm
+from neurotrack.controllers.declared import norm_of, per_name, scalar, unit_of
 from neurotrack.controllers.excitation import ExcitationFields
 from neurotrack.controllers.requirements import Requires
 from neurotrack.controllers.subsystems import subsystem, why_not
@@ -35,6 +36,8 @@ from neurotrack.networks.dynamic import (
 )
 from neurotrack.networks.projection import check_projection, project_gain_rate
 from neurotrack.plants.base import Plant
+from neurotrack.plants.capabilities import Mechanical
+from neurotrack.plants.signals import Signal, force_along
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
 
@@ -168,6 +171,22 @@ class DNNIdentifier(ExcitationFields, Controller):
         else:
             signals["norm_W"] = norm(c["W"])
         return sub.to_plant(model, y, u), cdot, signals
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        model = self.model
+        n, m = self._sizes()
+        labels = subsystem(model).labels(model)
+        eid = per_name(model, labels, lambda k: f"eid_{k}")
+        # the network's input: a generalised force along each velocity, or the plant's own input
+        mechanical = isinstance(model, Mechanical)
+        along = model.velocity_names if mechanical else model.input_names
+        unn = tuple(Signal(f"unn_{j + 1}", force_along(unit_of(model, along[j])) if mechanical
+                           else unit_of(model, along[j]), "controller", of=along[j]) for j in range(m))
+        out = (*eid, *per_name(model, labels, lambda k: f"xnn_{k}"), *unn, norm_of("norm_eid", eid))
+        if self.network_form() == "affine":
+            return (*out, scalar("norm_Wf"), scalar("norm_Wg"), *(scalar(f"wg_{i + 1}") for i in range(n)),
+                    scalar("proj_removed", "1/s"))
+        return (*out, scalar("norm_W"))
 
     def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Plant) -> Array:
         """V = ½‖e_id‖² [+ ‖W̃_f‖²/(2α1) + ‖W̃_g‖²/(2α2), or ‖W̃‖²/(2η), when the ideal weights are given]."""

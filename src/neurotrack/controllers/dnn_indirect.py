@@ -43,6 +43,7 @@ import jax
 import jax.numpy as jnp
 
 from neurotrack.controllers.base import Controller, norm
+from neurotrack.controllers.declared import forces, norm_of, per_name, per_velocity, scalar
 from neurotrack.controllers.excitation import ExcitationFields
 from neurotrack.controllers.requirements import Requires
 from neurotrack.controllers.task_loop import TaskLoop
@@ -52,8 +53,10 @@ from neurotrack.networks.dynamic import affine_control, affine_learning, affine_
 from neurotrack.networks.leakage import LeakageFields
 from neurotrack.networks.projection import check_projection, project_gain_rate
 from neurotrack.plants.capabilities import Mechanical
+from neurotrack.plants.signals import Signal
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.tasks.demands import error_signals, task_lyapunov_signal
 
 Array = jax.Array
 
@@ -155,6 +158,16 @@ class DNNIndirect(LeakageFields, ExcitationFields, TaskLoop, Controller):
             "closed": jnp.where(identifying, 0.0, 1.0), "V_kin": d.lyapunov,
         }
         return tau, cdot, signals
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        model = self.model
+        eid, et = per_velocity(model, "eid_"), per_velocity(model, "et_")
+        return (*per_name(model, model.velocity_names, lambda n: f"{n}_c", "command"), *error_signals(model),
+                *eid, *et, *per_velocity(model, "ec_"), *per_velocity(model, "xhat_"),
+                norm_of("norm_eid", eid), norm_of("norm_et", et), scalar("norm_Wf"), scalar("norm_Wg"),
+                *(scalar(f"wg_{i + 1}") for i in range(self.m)), *forces(model),
+                scalar("proj_removed", "1/s"),   # ‖what the projection took off the w_g rate‖
+                scalar("closed"), task_lyapunov_signal("V_kin"))
 
     def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Mechanical) -> Array:
         _, x, d = self.demands(y, ref)

@@ -33,14 +33,17 @@ import jax.numpy as jnp
 import numpy as np
 
 from neurotrack.controllers.base import Controller, ideal_weight_term, norm
+from neurotrack.controllers.declared import per_name, per_velocity, scalar
 from neurotrack.controllers.requirements import Requires
 from neurotrack.controllers.task_loop import TaskLoop
 from neurotrack.description import option, param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.networks.mlp import lewis_rates, mlp_forward
 from neurotrack.plants.capabilities import Mechanical
+from neurotrack.plants.signals import Signal, force_along
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.tasks.demands import error_signals
 
 Array = jax.Array
 
@@ -137,6 +140,12 @@ class MLPComputedTorque(TaskLoop, Controller):
             "norm_W": norm(W), "norm_V": norm(V),
         }
         return tau, {"W": Wdot, "V": Vdot}, signals
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        model = self.model
+        return (*per_name(model, model.velocity_names, lambda n: f"{n}_c", "command"),
+                *per_velocity(model, "ec_"), *error_signals(model), *per_velocity(model, "f_hat_", unit=force_along),
+                scalar("norm_W"), scalar("norm_V"))
 
     def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Mechanical) -> Array:
         q, nu, d = self.demands(y, ref)

@@ -45,13 +45,16 @@ import jax.numpy as jnp
 
 from neurotrack._ops.smallmat import mm, solve
 from neurotrack.controllers.base import Controller, norm
+from neurotrack.controllers.declared import forces, norm_of, per_velocity
 from neurotrack.controllers.requirements import Requires
 from neurotrack.controllers.task_loop import TaskLoop
 from neurotrack.description import param, system
 from neurotrack.plants.base import Plant
 from neurotrack.plants.capabilities import Mechanical
+from neurotrack.plants.signals import Signal, per_second, times_second
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.tasks.demands import error_signals
 
 Array = jax.Array
 
@@ -103,6 +106,12 @@ class PID(TaskLoop, Controller):
                    **{n: tau[i] for i, n in enumerate(model.force_names)}, "norm_r": norm(r),
                    "windup": norm(excess)}
         return u, {"z": zdot}, signals
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        model, r = self.model, per_velocity(self.model, "r_")
+        return (*per_velocity(model, "nu_r_", "command"), *r, *per_velocity(model, "z_", unit=times_second),
+                *error_signals(model), *forces(model), norm_of("norm_r", r),
+                norm_of("windup", per_velocity(model, "", unit=per_second)))   # an acceleration's excess
 
     def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Mechanical) -> Array:
         """½ rᵀ M r with the true M: recorded as a diagnostic, not a guarantee (the integrator and the

@@ -44,12 +44,14 @@ import jax
 import jax.numpy as jnp
 
 from neurotrack.controllers.base import Controller, ideal_weight_term, norm
+from neurotrack.controllers.declared import norm_of, per_name, scalar
 from neurotrack.controllers.requirements import Requires
 from neurotrack.description import option, param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.networks.dynamic import actuated_rows, rnn_learning, rnn_rate
 from neurotrack.networks.leakage import LeakageFields
 from neurotrack.plants.capabilities import Mechanical
+from neurotrack.plants.signals import Signal, times_second
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
 from neurotrack.tasks.desired import desired_motion, motion_keys
@@ -180,6 +182,13 @@ class RNNPI(LeakageFields, Controller):
         signals.update({f"ie_{n}": c["ie"][i] for i, n in enumerate(names)})
         signals.update({"norm_W": norm(c["W"]), "norm_e": norm(e), "norm_wper": norm(w_per)})
         return self.model.input_for(x_p[: self.sizes[1]], u), cdot, signals
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        model = self.model
+        names = (*model.coordinate_names, *model.velocity_names)
+        state = per_name(model, names, lambda n: f"xnn_{n}")     # x, e and w_per are in the units of (q, ν)
+        return (*state, *per_name(model, names, lambda n: f"ie_{n}", unit=times_second), scalar("norm_W"),
+                norm_of("norm_e", state), norm_of("norm_wper", state))
 
     def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Mechanical) -> Array:
         x_r, _ = self.reference(ref)

@@ -61,11 +61,14 @@ import numpy as np
 
 from neurotrack.controllers.base import norm
 from neurotrack.controllers.computed_torque import ComputedTorque
+from neurotrack.controllers.declared import forces, norm_of, per_velocity, scalar
 from neurotrack.description import param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.plants.capabilities import Mechanical
+from neurotrack.plants.signals import Signal, force_along
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.tasks.demands import error_signals
 
 Array = jax.Array
 
@@ -131,3 +134,8 @@ class SlidingMode(ComputedTorque):
                    **{n: tau[i] for i, n in enumerate(self.model.force_names)},
                    "norm_s": norm(s), "s_over_phi": layer}
         return self.model.input_for(q, tau), {}, signals
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        model, s = self.model, per_velocity(self.model, "s_")
+        return (*per_velocity(model, "nu_r_", "command"), *s, *per_velocity(model, "k_", unit=force_along),
+                *error_signals(model), *forces(model), norm_of("norm_s", s), scalar("s_over_phi"))

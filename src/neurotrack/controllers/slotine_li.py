@@ -58,14 +58,17 @@ import numpy as np
 
 from neurotrack._ops.smallmat import mm
 from neurotrack.controllers.base import Controller, norm, weighted_sq
+from neurotrack.controllers.declared import forces, norm_of, per_velocity
 from neurotrack.controllers.requirements import Requires
 from neurotrack.controllers.task_loop import TaskLoop
 from neurotrack.description import option, param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.networks.projection import project_box_rate
 from neurotrack.plants.capabilities import Mechanical
+from neurotrack.plants.signals import Signal
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.tasks.demands import error_signals
 
 Array = jax.Array
 
@@ -166,6 +169,13 @@ class SlotineLi(TaskLoop, Controller):
                    **{n: tau[i] for i, n in enumerate(model.force_names)}, "norm_s": norm(s),
                    **{f"theta_hat_{n}": theta_hat[i] for i, n in enumerate(model.base_parameter_names)}}
         return model.input_for(q, tau), {"theta_hat": rate}, signals
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        model, s = self.model, per_velocity(self.model, "s_")
+        units = model.base_parameter_units
+        return (*per_velocity(model, "nu_r_", "command"), *s, *error_signals(model), *forces(model),
+                norm_of("norm_s", s),
+                *(Signal(f"theta_hat_{n}", units.get(n, ""), "controller") for n in model.base_parameter_names))
 
     def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Mechanical) -> Array:
         """½ sᵀ M s + ½ θ̃ᵀ Γ⁻¹ θ̃ with the true M and θ (eq. 9.44; a diagnostic, never the law's)."""

@@ -36,12 +36,14 @@ import jax.numpy as jnp
 
 from neurotrack._ops.smallmat import mm
 from neurotrack.controllers.base import Controller, ideal_weight_term, norm
+from neurotrack.controllers.declared import norm_of, per_name, scalar
 from neurotrack.controllers.requirements import Requires
 from neurotrack.description import option, param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.networks.leakage import LeakageFields
 from neurotrack.networks.mlp import lewis_rates
 from neurotrack.plants.capabilities import Mechanical
+from neurotrack.plants.signals import Signal, force_along, per_second
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
 from neurotrack.tasks.desired import desired_motion, motion_keys
@@ -211,6 +213,14 @@ class TLNAC(LeakageFields, Controller):
             "v_norm": norm(v), "norm_W": norm(W), "norm_V": norm(V),
         }
         return u, {"W": Wdot, "V": Vdot}, signals
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        model, names = self.model, self.model.coordinate_names
+        tau = per_name(model, names, lambda k: f"tau_{k}", unit=force_along)
+        # v of eq. (8) is a force added to τ (eq. 7a): ‖v‖ in τ's units (N and N m: mixed on the Mecanum)
+        return (*per_name(model, names, lambda k: f"r_{k}", unit=per_second), *tau,
+                *per_name(model, names, lambda k: f"f_hat_{k}", unit=force_along), norm_of("v_norm", tau),
+                scalar("norm_W"), scalar("norm_V"))
 
     def lyapunov(self, c: dict[str, Array], y: dict[str, Array], ref: RefView, plant: Mechanical) -> Array:
         e, _, r, _ = self.errors(y, ref)

@@ -47,6 +47,7 @@ from neurotrack.description import option, param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.networks.leakage import LeakageFields
 from neurotrack.plants.mecanum import Mecanum
+from neurotrack.plants.signals import COUNT, Signal
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
 from neurotrack.tasks.mecanum_ik import inverse_kinematics
@@ -166,6 +167,16 @@ class TLNACWheels(LeakageFields, Controller):
         signals["norm_W"] = norm(c["W"])
         signals["norm_V"] = norm(c["V"])
         return u, {"phi_err": e, "W": Wdot, "V": Vdot}, signals
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        """PWM counts and the wheel-rate demands (commands), r = φ̃' + Λφ̃ (rad/s), the network's output f in
+        counts (it adds to them), the weight norms."""
+        wheels = range(1, 5)
+        return (*(Signal(f"pwm{i}", COUNT, "command") for i in wheels),
+                *(Signal(f"wd{i}", "rad/s", "command", of=f"w{i}") for i in wheels),
+                *(Signal(f"r{i}", "rad/s", "controller", of=f"w{i}") for i in wheels),
+                *(Signal(f"f{i}", COUNT, "controller") for i in wheels),
+                Signal("norm_W", "1", "controller"), Signal("norm_V", "1", "controller"))
 
     def update(self, c: dict[str, Array], cdot: dict[str, Array], sample_time: float) -> dict[str, Array]:
         """Forward Euler with the firmware's hard-coded period (``firmware.dt``), as ``inte += 0.1*error``."""

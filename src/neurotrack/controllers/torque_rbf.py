@@ -40,15 +40,17 @@ import jax.numpy as jnp
 import numpy as np
 
 from neurotrack.controllers.base import Controller, ideal_weight_term, norm, unit_direction, weighted_sq
+from neurotrack.controllers.declared import forces, norm_of, per_name, scalar
 from neurotrack.controllers.requirements import Requires
 from neurotrack.description import option, param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.networks.leakage import LeakageFields
 from neurotrack.networks.rbf import gaussian_rbf, rbf_output, rbf_weight_rate, ring_centres
-from neurotrack.plants.capabilities import Mechanical
+from neurotrack.plants.capabilities import Mechanical, Unicycle
+from neurotrack.plants.signals import Signal
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
-from neurotrack.tasks.demands import Demands, sinc_demands, task_name
+from neurotrack.tasks.demands import Demands, error_signals, sinc_demands, task_name
 from neurotrack.tasks.desired import motion_keys
 
 Array = jax.Array
@@ -191,6 +193,22 @@ class TorqueRBF(LeakageFields, Controller):
             "norm_p_hat": norm(p_hat), "norm_W": norm(W),
             **self.weight_signals(W),
         }
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        model = self.model
+        sides = dict(zip(model.velocity_names, self.sides(), strict=True))
+        twist = (Signal("v_c", "m/s", "command"), Signal("omega_c", "rad/s", "command")) \
+            if isinstance(model, Unicycle) else ()   # the outer loop's body twist (``Demands.twist``)
+        ec = per_name(model, sides, lambda n: f"ec_{sides[n]}")
+        units = model.base_parameter_units
+        p_hat = tuple(Signal(f"p_hat{i + 1}", units.get(n, ""), "controller")
+                      for i, n in enumerate(model.base_parameter_names))
+        sep = "" if self.n_nodes < 10 else "_"
+        tau_nn = tuple(f"tau_nn_{s[0] if wheel else s}" for s, wheel in self.sides(True))
+        return (*twist, *per_name(model, sides, lambda n: f"w_c_{sides[n]}", "command"), *ec, norm_of("norm_ec", ec),
+                *error_signals(model), *forces(model, tau_nn), *p_hat,
+                norm_of("norm_p_hat", p_hat), scalar("norm_W"),
+                *(scalar(f"w{j + 1}{sep}{k + 1}") for j in range(self.n_nodes) for k in range(self.m)))
 
     def sides(self, flagged: bool = False) -> tuple:
         """Short names of the velocities in signal names: the part after ``w_`` of a wheel rate (right,

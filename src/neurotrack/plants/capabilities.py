@@ -52,6 +52,7 @@ class Mechanical:
     coordinate_names: ClassVar[tuple[str, ...]] = ()
     velocity_names: ClassVar[tuple[str, ...]] = ()
     base_parameter_names: ClassVar[tuple[str, ...]] = ()
+    base_parameter_units: ClassVar[dict[str, str]] = {}  # the SI unit of each entry of θ (what a law records)
     input_model_keys: ClassVar[tuple[str, ...]] = ()  # parameters that ``input_for`` reads (a law's model)
     theta_keys: ClassVar[tuple[str, ...]] = ()  # parameters θ (and the model's F) are made of
     full_input_rank: ClassVar[bool] = True  # rank B = dim ν everywhere: declared, and checked by the tests

@@ -71,6 +71,8 @@ class DiffDrive(Mechanical, Unicycle, Plant):
     coordinate_names = ("x", "y", "theta")
     velocity_names = ("v", "omega")
     base_parameter_names = ("mass", "inertia", "viscous_v", "viscous_omega", "coulomb_v", "coulomb_omega")
+    base_parameter_units = {"mass": "kg", "inertia": "kg m^2", "viscous_v": "N s/m", "viscous_omega": "N m s",
+                            "coulomb_v": "N", "coulomb_omega": "N m"}
     full_input_rank = True  # B̄ is invertible: computed torque on ν = (v, ω)
     input_model_keys = ("wheel_radius", "half_axle")  # what B̄⁻¹ reads: a law's model of the robot
     uncertain_keys = {

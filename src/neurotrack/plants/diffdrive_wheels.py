@@ -94,6 +94,7 @@ class DiffDriveWheels(Mechanical, Unicycle, Plant):
     coordinate_names = ("x", "y", "theta")
     velocity_names = ("w_right", "w_left")
     base_parameter_names = ("p1", "p2", "p3")
+    base_parameter_units = {"p1": "kg m^2", "p2": "kg m^2", "p3": "kg m^2"}  # M and C of eq. (4) on wheel rates
     full_input_rank = True  # B = I on the wheel rates
     uncertain_keys = {
         "mass": ("mass_platform", "mass_wheel"), "inertia": ("inertia_platform", "inertia_wheel", "inertia_motor"),

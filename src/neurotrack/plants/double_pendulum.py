@@ -56,6 +56,8 @@ class DoublePendulum(Mechanical, Plant):
     velocity_names = ("dq1", "dq2")
     base_parameter_names = ("inertia_1", "inertia_12", "inertia_2", "gravity_1", "gravity_2",
                             "viscous_1", "viscous_2")
+    base_parameter_units = {"inertia_1": "kg m^2", "inertia_12": "kg m^2", "inertia_2": "kg m^2", "gravity_1": "N m",
+                            "gravity_2": "N m", "viscous_1": "N m s", "viscous_2": "N m s"}
     uncertain_keys = {
         "mass": ("m1", "m2"), "gravity": ("g",), "viscous": ("friction",), "disturbance": ("disturbance_amp",),
         "initial": ("q0",)}  # point masses; no Coulomb friction in the model

@@ -132,6 +132,8 @@ class Mecanum(Mechanical, Nonholonomic, MotorDriven, Plant):
     coordinate_names = POSE_NAMES
     velocity_names = ("xdot", "ydot", "thetadot")
     base_parameter_names = ("mass", "yaw_inertia", "reflected_inertia", "damping")
+    base_parameter_units = {"mass": "kg", "yaw_inertia": "kg m^2", "reflected_inertia": "kg m^2",
+                            "damping": "N m s"}   # the last two per wheel rate (times EᵀE)
     full_input_rank = True  # B = (K_a r_e/R_a) R Eᵀ has rank 3: fully actuated, holonomic
     command_unit = "V"
     input_model_keys = ("wheel_radius", "l1", "l2", "K_a", "gear_ratio", "R_a")  # what the voltage map reads

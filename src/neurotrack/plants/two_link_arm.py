@@ -103,6 +103,9 @@ class TwoLinkArm(Mechanical, Plant):
     velocity_names = ("dq1", "dq2")
     base_parameter_names = ("inertia_1", "inertia_2", "inertia_12", "gravity_1", "gravity_2",
                             "viscous_1", "viscous_2", "coulomb_1", "coulomb_2")
+    base_parameter_units = {"inertia_1": "kg m^2", "inertia_2": "kg m^2", "inertia_12": "kg m^2", "gravity_1": "N m",
+                            "gravity_2": "N m", "viscous_1": "N m s", "viscous_2": "N m s", "coulomb_1": "N m",
+                            "coulomb_2": "N m"}
     theta_keys = ("m1", "m2", "a1", "a2", "g", "payload", "friction_viscous", "friction_coulomb",
                   "coulomb_eps")  # the fields θ is made of
     # JointState: joint1, joint2 with positions q and velocities q̇ (the measurement's "q" and "nu")

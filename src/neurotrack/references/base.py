@@ -13,7 +13,21 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 
+from neurotrack.plants.signals import Signal
+
 Array = jax.Array
+
+
+# what a pose reference records: the pose and the body twist it moves with (v_r, ω_r whatever the plant)
+POSE_REFERENCE_SIGNALS = (Signal("x_r", "m", "reference", of="x"), Signal("y_r", "m", "reference", of="y"),
+                          Signal("theta_r", "rad", "reference", of="theta"), Signal("v_r", "m/s", "reference"),
+                          Signal("omega_r", "rad/s", "reference"))
+
+
+def joint_reference_signals(n: int) -> tuple[Signal, ...]:
+    """What a joint reference records: q_i,r (rad) and q̇_i,r (rad/s) of each of its n joints."""
+    return (*(Signal(f"q{i + 1}_r", "rad", "reference", of=f"q{i + 1}") for i in range(n)),
+            *(Signal(f"dq{i + 1}_r", "rad/s", "reference", of=f"dq{i + 1}") for i in range(n)))
 
 
 class Reference:
@@ -35,6 +49,11 @@ class Reference:
     def record(self, sample: dict[str, Array]) -> dict[str, Array]:
         """Scalar signals to record (``x_r``, ``y_r``, ``theta_r`` ...)."""
         return {}
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        """What ``record`` records: role ``"reference"``, its unit, ``of`` the plant signal it is the reference
+        of (static: from the settings)."""
+        return ()
 
     def validate(self, where: str) -> None:  # noqa: B027 - optional hook
         pass

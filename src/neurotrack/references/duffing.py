@@ -16,7 +16,8 @@ import jax.numpy as jnp
 
 from neurotrack._ops.sincos import cos_sin
 from neurotrack.description import param, system
-from neurotrack.references.base import Reference
+from neurotrack.plants.signals import Signal
+from neurotrack.references.base import Reference, joint_reference_signals
 from neurotrack.registry import register
 
 Array = jax.Array
@@ -58,3 +59,6 @@ class Duffing(Reference):
     def record(self, sample: dict[str, Array]) -> dict[str, Array]:
         q, dq = sample["q"], sample["dq"]
         return {"q1_r": q[0], "q2_r": q[1], "dq1_r": dq[0], "dq2_r": dq[1]}
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        return joint_reference_signals(2)

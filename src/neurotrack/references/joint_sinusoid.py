@@ -20,7 +20,8 @@ import numpy as np
 from neurotrack._ops.sincos import cos_sin
 from neurotrack.description import param, system
 from neurotrack.infra.errors import ConfigError
-from neurotrack.references.base import Reference
+from neurotrack.plants.signals import Signal
+from neurotrack.references.base import Reference, joint_reference_signals
 from neurotrack.registry import register
 
 Array = jax.Array
@@ -65,3 +66,6 @@ class JointSinusoid(Reference):
         n = sample["q"].shape[0]
         return {**{f"q{i + 1}_r": sample["q"][i] for i in range(n)},
                 **{f"dq{i + 1}_r": sample["dq"][i] for i in range(n)}}
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        return joint_reference_signals(int(np.shape(self.offset)[0]))

@@ -18,7 +18,8 @@ import numpy as np
 from neurotrack._ops.sincos import cos_sin
 from neurotrack.description import option, param, system
 from neurotrack.infra.errors import ConfigError
-from neurotrack.references.base import Reference
+from neurotrack.plants.signals import Signal
+from neurotrack.references.base import POSE_REFERENCE_SIGNALS, Reference
 from neurotrack.registry import register
 
 Array = jax.Array
@@ -79,6 +80,9 @@ class PlanarPath(Reference):
     def record(self, sample: dict[str, Array]) -> dict[str, Array]:
         pose, vel = sample["pose"], sample["vel"]
         return {"x_r": pose[0], "y_r": pose[1], "theta_r": pose[2], "v_r": vel[0], "omega_r": vel[1]}
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        return POSE_REFERENCE_SIGNALS
 
 
 _HEADINGS = ("tangent", "fixed", "spin", "unwrapped")

@@ -1,10 +1,9 @@
 """Paper-style figures of a Result, chosen by the signals it has, and the units of signals.
 
-Every axis carries its unit: ``signal_unit`` knows the unit of each named signal, and of its derived names
-(``e_x`` is x's error, ``x_r`` its reference, ``eid_v``/``xnn_v`` an identifier's error and estimate of v,
-``ie_q1`` the integral of q1's error), as the plant's Signals table declares them (``Plant.signals``: ``u1``
-is a voltage on the Mecanum robot, unitless on the DNN plant). ``input_limits`` reads a plant's actuator limits
-off its own ``saturate``.
+Every axis carries its unit: ``signal_unit`` reads the unit a run declares for each of its columns
+(``Result.columns``: ``u1`` is a voltage on the Mecanum robot, unitless on the DNN plant); handed a plant (or its
+Signals table) instead, it falls back on the plant's table and the name (``plants.signals.unit_from_name``).
+``input_limits`` reads a plant's actuator limits off its own ``saturate``.
 """
 
 from __future__ import annotations
@@ -23,8 +22,9 @@ BIG = 1e12                          # an input this large is limited by any actu
 
 
 def signal_unit(name: str, plant: Any = None) -> str | None:
-    """The unit of signal ``name`` of ``plant`` (a Plant or its ``signals()``; without one, only the signals
-    that are no plant's own: ``UNITS``), None when it has none or it is not known."""
+    """The unit of signal ``name`` of a run's declared ``Columns`` (``plant``; else a Plant or its ``signals()``,
+    the name-based fallback; without one, only the signals that are no plant's own: ``UNITS``), None when it has
+    none or it is not known."""
     return axis_unit(name, plant)
 
 
@@ -161,10 +161,10 @@ def plot_result(res: Any, out_dir: str | Path | None = None) -> list[Any]:
         out.mkdir(parents=True, exist_ok=True)
     made: list[Any] = []
     plant = plant_from_toml(res.scenario_toml)
-    signals = plant.signals() if plant is not None else None
+    signals = getattr(res, "columns", None) or (plant.signals() if plant is not None else None)  # declared units
     if {"x", "y", "x_r", "y_r"} <= s.keys():
         save_figure(_path(res, signals), out, "path", made)
-    errs = [f"e_{n}" for n in res.tracked if f"e_{n}" in s]
+    errs = [e for e in map(res.error_column, res.tracked) if e in s]   # the declared error columns
     if errs:
         title = f"{res.scenario}: tracking errors (reference − actual)"
         save_figure(_stacked(t, s, errs, signals, title), out, "errors", made)

@@ -1,4 +1,8 @@
-"""A run's result: named signals over time, metrics, files and figures."""
+"""A run's result: named signals over time, metrics, files and figures.
+
+Each recorded column is declared (``ClosedLoop.columns``: role, unit, ``of``) and the result carries the table
+(``Result.columns``, written to ``metrics.json`` as ``"signals"``); the tracked errors are its ``"error"``
+columns."""
 
 from __future__ import annotations
 
@@ -11,6 +15,7 @@ import jax
 import numpy as np
 
 from neurotrack.metrics import effort_metrics, lyapunov_metrics, tracking_metrics
+from neurotrack.plants.signals import Columns, Signal
 from neurotrack.sim.simulate import RawRun
 
 
@@ -20,7 +25,7 @@ class Result:
 
     scenario: str
     signals: dict[str, np.ndarray]
-    tracked: tuple[str, ...]          # error names: signals are e_<name>
+    tracked: tuple[str, ...]          # the tracked signals: the ``of`` of the declared error columns
     inputs: tuple[str, ...]
     dt: float
     mode: str
@@ -35,6 +40,7 @@ class Result:
     extra: dict[str, Any] = field(default_factory=dict)
     input_limits: dict[str, tuple[float, float]] = field(default_factory=dict)  # plant.input_limits(): at_limit
     oracle: bool = False              # the controller was handed the true plant (``reads_truth``): not deployable
+    columns: Columns = field(default_factory=Columns)  # name -> declared Signal (role, unit) of each column
 
     @property
     def t(self) -> np.ndarray:
@@ -60,14 +66,23 @@ class Result:
             t_div = float(recs["t"][-1] + loop.sim.record_dt)
         final = jax.tree_util.tree_map(lambda a: np.asarray(pick(a)), raw.final)
         n = 1 if index is None else int(np.shape(raw.diverged)[0])
+        declared = loop.columns()
+        # in declaration order; a name no one declares (a law that declares nothing): its unit is unknown
+        columns = Columns((*(s for n, s in declared.items() if n in recs),
+                           *(Signal(k, "", "controller") for k in recs if k not in declared)), declared.plant)
         return cls(
             scenario=scenario.name, signals=recs,
-            tracked=tuple(loop.plant.tracked_names),
+            tracked=tuple(columns.errors()), columns=columns,
             inputs=tuple(loop.plant.input_names), dt=loop.sim.dt, mode=loop.sim.mode,
             t_final=loop.sim.t_final, steady_fraction=loop.sim.steady_fraction, diverged=diverged,
             t_diverged=t_div, wall_time_s=raw.wall_time_s / n, compile_time_s=raw.compile_time_s,
             final_state=final, scenario_toml=scenario.to_toml(), input_limits=dict(loop.plant.input_limits()),
             oracle=bool(loop.controller.reads_truth))
+
+    def error_column(self, name: str) -> str:
+        """The column of tracked signal ``name``'s error: the declared one (``e_<name>`` for a result built by
+        hand without a column table)."""
+        return self.columns.errors().get(name, f"e_{name}")
 
     @property
     def steady_window(self) -> tuple[float, float]:
@@ -77,7 +92,7 @@ class Result:
         """metrics.json (``neurotrack.metrics``); a diverged run settled nowhere (its records stop there)."""
         t = self.t
         t0 = self.steady_window[0]
-        tracking = {n: tracking_metrics(t, self.signals[f"e_{n}"], t0) for n in self.tracked}
+        tracking = {n: tracking_metrics(t, self.signals[self.error_column(n)], t0) for n in self.tracked}
         if self.diverged:
             for m in tracking.values():
                 m["settling_time"] = None
@@ -90,6 +105,7 @@ class Result:
             "effort": {n: effort_metrics(t, self.signals[n], self.input_limits.get(n)) for n in self.inputs},
             **({"lyapunov": lyapunov_metrics(self.signals["lyapunov"])} if "lyapunov" in self.signals else {}),
             "wall_time_s": self.wall_time_s, "compile_time_s": self.compile_time_s,
+            **({"signals": self.columns.to_json()} if self.columns else {}),
         }
 
     def to_pandas(self) -> Any:

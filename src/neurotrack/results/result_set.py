@@ -221,10 +221,10 @@ class ResultSet:
 
         first = self._results[0]
         plant = plant_from_toml(first.scenario_toml)
-        signals = plant.signals() if plant is not None else None
+        signals = first.columns or (plant.signals() if plant is not None else None)   # the declared units
         if {"x", "y", "x_r", "y_r"} <= first.signals.keys():
             done(self._path_figure(plt, first, signals), "path")
-        for kind, names in (("errors", [f"e_{n}" for n in first.tracked]), ("inputs", list(first.inputs))):
+        for kind, names in (("errors", [first.error_column(n) for n in first.tracked]), ("inputs", list(first.inputs))):
             if names:
                 done(self._signals_figure(plt, kind, names, signals), kind)
         return made

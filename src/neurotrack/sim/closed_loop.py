@@ -16,6 +16,7 @@ from neurotrack.controllers.base import Controller
 from neurotrack.description import option, param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.plants.base import Plant
+from neurotrack.plants.signals import MIXED, Columns, Signal
 from neurotrack.references.base import Reference, RefView
 
 Array = jax.Array
@@ -162,6 +163,23 @@ class ClosedLoop:
             return self.record(s, t, u, signals, sdot)
 
         return tuple(jax.eval_shape(first))
+
+    def columns(self) -> Columns:
+        """Every signal a run records, declared with its role and unit where it is produced (static: nothing is
+        traced): time; the plant's states and records and its inputs (its Signals table); the reference's
+        records (``Reference.declared_signals``); the error e_<name> of each tracked signal, in that signal's
+        unit by construction; the controller's (``Controller.declared_signals``); the Lyapunov candidate. A
+        recorded name no one declares (a law written outside neurotrack that declares nothing) gets role
+        ``"controller"`` and an unknown unit ``""`` from the result (``Result.from_raw``)."""
+        table = self.plant.signals()
+        plant = (*table.states, *table.recorded)
+        errors = tuple(Signal(f"e_{n}", table.unit(n), "error", of=n) for n in self.plant.tracked_names)
+        inputs = tuple(Signal(x.name, x.unit, "input", x.limits) for x in table.inputs)
+        lyapunov = (Signal("lyapunov", MIXED, "lyapunov"),
+                    *((Signal("lyapunov_dot", MIXED, "lyapunov", of="lyapunov"),)
+                      if self.sim.lyapunov_rate and self.sim.mode != "sampled" else ()))
+        return Columns((Signal("t", "s", "time"), *plant, *self.reference.declared_signals(), *errors, *inputs,
+                        *self.controller.declared_signals(), *lyapunov), plant=table)
 
     def plant_record(self, s: State, t: Array, u: Array) -> dict[str, Array]:
         """The recorded signals that do not need the controller: time, plant, reference, errors e_*, inputs."""

@@ -14,6 +14,7 @@ import jax
 import jax.numpy as jnp
 
 from neurotrack.plants.capabilities import Unicycle
+from neurotrack.plants.signals import MIXED, Signal
 from neurotrack.references.base import RefView
 from neurotrack.tasks.desired import desired_motion
 from neurotrack.tasks.joint_space import joint_lyapunov, reference_velocity
@@ -38,6 +39,19 @@ class Demands(NamedTuple):
 def task_name(model: object) -> str:
     """'kanayama' for a unicycle, 'joint-space' for every other mechanical plant."""
     return "kanayama" if isinstance(model, Unicycle) else "joint-space"
+
+
+def error_signals(model: object, prefix: str = "e") -> tuple[Signal, ...]:
+    """The declared task error e1, e2, ... (``Demands.error``): one per coordinate of the model, in its unit —
+    Kanayama's e_p = T(θ)(q_r − q) is (m, m, rad) in the robot frame, the joint task's q_d − q the coordinates'."""
+    table = model.signals()  # type: ignore[attr-defined]
+    return tuple(Signal(f"{prefix}{i + 1}", table.unit(n), "controller")
+                 for i, n in enumerate(model.coordinate_names))  # type: ignore[attr-defined]
+
+
+def task_lyapunov_signal(name: str) -> Signal:
+    """The task's own Lyapunov term (``Demands.lyapunov``): a sum in mixed units (½‖e‖² + (1 − cos e3)/K2)."""
+    return Signal(name, MIXED, "controller")
 
 
 def velocity_demands(model: object, q: Array, nu: Array, ref: RefView, K1: Array, K2: Array, K3: Array,

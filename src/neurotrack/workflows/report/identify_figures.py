@@ -7,12 +7,12 @@ from typing import Any
 
 from neurotrack.results.plotting import axis_label
 from neurotrack.workflows.animate.source import RunOnDisk
-from neurotrack.workflows.report.plots import REFERENCE, color, line, plant_signals, stacked
+from neurotrack.workflows.report.plots import REFERENCE, color, line, run_columns, stacked
 from neurotrack.workflows.report.run_figures import Figure
 
 
 def identify_figures(run: RunOnDisk, report: dict[str, Any]) -> list[Figure]:
-    s, kind = run.signals, plant_signals(run.scenario_toml)
+    s, kind = run.signals, run_columns(run)   # the declared units (an old run: its plant's)
     states = [n for n in report.get("states", []) if f"eid_{n}" in s]
     if not states:
         return []

@@ -15,7 +15,7 @@ from neurotrack.workflows.animate.source import RunOnDisk, read_run, runs_of, se
 from neurotrack.workflows.replay_log import COLUMNS
 from neurotrack.workflows.report.html import Page, columns, hint, notes, pre, table
 from neurotrack.workflows.report.identify_figures import identify_figures
-from neurotrack.workflows.report.plots import metric_label, plant_signals
+from neurotrack.workflows.report.plots import metric_label, plant_signals, run_columns
 from neurotrack.workflows.report.replay_figures import load_replay_log, replay_figures
 from neurotrack.workflows.report.sections import (
     add_run_plots,
@@ -133,7 +133,7 @@ def set_page(d: Path, animation: bool = True) -> Page:
     first = runs[0] if runs else None
     title = (first.metrics.get("scenario") if first else None) or d.name
     page = Page(title, "comparison", first.doc.get("description", "") if first else "", _warnings_banner(runs))
-    kind = plant_signals(first.scenario_toml) if first else None
+    kind = run_columns(first)   # the units the first run declared (an old run: its plant's)
     page.add("table", "Result set", hint("One row per variant (errors: RMS over the steady window unless the column "
                                          "says otherwise). Click a column header to sort."),
              frame_table(df, kind))
@@ -237,8 +237,10 @@ def identify_page(d: Path, animation: bool = True) -> Page:
                  table(("state", "e_id RMS first ⅓", "e_id RMS last ⅓", "held-out RMS of x", "held-out error, "
                         "trained", "untrained", "trained, run free"), rows))
     # open loop: the scenario's reference is not tracked, so its ghost, errors and references are left out
-    bare = RunOnDisk(run.label, run.path, {k: v for k, v in run.signals.items()
-                                           if not (k.endswith("_r") or k.startswith("e_"))},
+    declared = run.metrics.get("signals")
+    drop = {k for k, d in declared.items() if d.get("role") in ("reference", "error")} if declared else \
+        {k for k in run.signals if k.endswith("_r") or k.startswith("e_")}   # fallback: an old run directory
+    bare = RunOnDisk(run.label, run.path, {k: v for k, v in run.signals.items() if k not in drop},
                      {k: v for k, v in run.metrics.items() if k != "tracking"}, run.scenario_toml)
     page.add("overview", "Settings and animation",
              columns("<h3>Run settings</h3>" + settings_table(run),

@@ -14,6 +14,7 @@ import plotly.graph_objects as go
 import plotly.io as pio
 from plotly.subplots import make_subplots
 
+from neurotrack.plants.signals import Columns
 from neurotrack.results.plotting import plant_from_doc, plant_from_toml, signal_unit
 from neurotrack.results.styles import COLORS, PLAIN, Style, style
 
@@ -44,6 +45,36 @@ def plant_signals(scenario: str | dict | None) -> Any:
     """The Signals table of the plant of a scenario (its TOML text or parsed table; None without one)."""
     plant = plant_from_doc(scenario) if isinstance(scenario, dict) else plant_from_toml(scenario)
     return plant.signals() if plant is not None else None
+
+
+def run_columns(run: Any) -> Any:
+    """The columns a run declared (``metrics.json``'s ``"signals"``: role and unit of each), what every axis and
+    table of the run reads. FALLBACK for a run directory written before runs declared their columns: the
+    Signals table of its scenario's plant, the units then parsed from the names (``unit_from_name``)."""
+    table = run.metrics.get("signals") if run is not None else None
+    if table:
+        return Columns.from_json(table)
+    return plant_signals(run.scenario_toml) if run is not None else None   # fallback: an old run directory
+
+
+def error_columns(run: Any) -> dict[str, str]:
+    """{tracked signal: its error column} of a run, in the plant's order, as it declared them. FALLBACK for an
+    old run directory (no ``"signals"`` in its metrics.json): the ``e_<name>`` of each tracking metric, or of
+    each recorded ``e_*``."""
+    table = run.metrics.get("signals")
+    if table:
+        return Columns.from_json(table).errors()
+    names = list(run.metrics.get("tracking", {})) or [k[2:] for k in run.signals if k.startswith("e_")]
+    return {n: f"e_{n}" for n in names}   # fallback: an old run directory
+
+
+def reference_columns(run: Any) -> dict[str, str]:
+    """{signal: its reference column} of a run as it declared them (FALLBACK for an old run directory: every
+    recorded ``<name>_r``)."""
+    table = run.metrics.get("signals")
+    if table:
+        return {s.of: s.name for s in Columns.from_json(table).with_role("reference") if s.of}
+    return {k[:-2]: k for k in run.signals if k.endswith("_r")}   # fallback: an old run directory
 
 
 def metric_label(column: str, signals: Any = None) -> str:

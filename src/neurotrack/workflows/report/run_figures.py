@@ -1,7 +1,8 @@
 """Interactive figures of one run or of several overlaid (a comparison's variants), each trace in its run's style.
 
 A run's traces share a legend group named by its label, so one click on the legend hides or shows that run
-on every axis of a figure. Units come from ``neurotrack.results.plotting.signal_unit``; the actuator limits from the
+on every axis of a figure. Units are the ones each run declared (``plots.run_columns``: metrics.json's "signals",
+read by ``neurotrack.results.plotting.signal_unit``); the actuator limits from the
 plant's own ``saturate`` (``neurotrack.results.plotting.input_limits``).
 """
 
@@ -20,10 +21,12 @@ from neurotrack.workflows.report.plots import (
     LIMIT,
     REFERENCE,
     TEMPLATE,
+    error_columns,
     legend_entry,
     line,
     marks,
-    plant_signals,
+    reference_columns,
+    run_columns,
     run_style,
     stacked,
     styled,
@@ -33,9 +36,8 @@ Figure = tuple[str, str, go.Figure]   # (id, heading, figure)
 
 
 def tracked(run: RunOnDisk) -> list[str]:
-    """The tracked signals (``e_NAME`` recorded), in the plant's order."""
-    names = list(run.metrics.get("tracking", {})) or [k[2:] for k in run.signals if k.startswith("e_")]
-    return [n for n in names if f"e_{n}" in run.signals]
+    """The tracked signals (their declared error columns recorded), in the plant's order."""
+    return [n for n, e in error_columns(run).items() if e in run.signals]
 
 
 def inputs(run: RunOnDisk) -> list[str]:
@@ -68,7 +70,7 @@ def path_figure(runs: Sequence[RunOnDisk]) -> Figure | None:
     first = runs[0]
     if not {"x", "y"} <= first.signals.keys():
         return None
-    kind = plant_signals(first.scenario_toml)
+    kind = run_columns(first)
     ref = {"x_r", "y_r"} <= first.signals.keys()
     errors = [position_error(r.signals) for r in runs]
     lower = ref and any(e is not None for e in errors)
@@ -112,7 +114,7 @@ def path_figure(runs: Sequence[RunOnDisk]) -> Figure | None:
 
 
 def _stack(runs: Sequence[RunOnDisk], names: list[str], title: str, what: str) -> go.Figure:
-    kind = plant_signals(runs[0].scenario_toml)
+    kind = run_columns(runs[0])
     fig = stacked(len(names), [axis_label(n, kind) for n in names], axis_label("t"), title)
     for row, n in enumerate(names, start=1):
         for i, r in enumerate(runs):
@@ -123,7 +125,8 @@ def _stack(runs: Sequence[RunOnDisk], names: list[str], title: str, what: str) -
 
 
 def errors_figure(runs: Sequence[RunOnDisk]) -> Figure | None:
-    names = [f"e_{n}" for n in tracked(runs[0])]
+    errors = error_columns(runs[0])
+    names = [errors[n] for n in tracked(runs[0])]
     if not names:
         return None
     fig = _stack(runs, names, "Tracking errors, reference − actual (shaded: the steady window the metrics use)",
@@ -133,23 +136,25 @@ def errors_figure(runs: Sequence[RunOnDisk]) -> Figure | None:
 
 
 def references_figure(runs: Sequence[RunOnDisk]) -> Figure | None:
-    """Each tracked signal with a recorded reference (``NAME_r``), against it."""
+    """Each tracked signal with a recorded reference (its declared reference column), against it."""
     first = runs[0]
-    names = [n for n in tracked(first) if n in first.signals and f"{n}_r" in first.signals]
+    refs = reference_columns(first)
+    names = [n for n in tracked(first) if n in first.signals and refs.get(n) in first.signals]
     if not names:
         return None
-    kind = plant_signals(first.scenario_toml)
+    kind = run_columns(first)
     fig = stacked(len(names), [axis_label(n, kind) for n in names], axis_label("t"),
                   "Tracked signals against their references")
     for row, n in enumerate(names, start=1):
-        refs = [r for r in runs if f"{n}_r" in r.signals]
-        shared = all(_same(r.signals[f"{n}_r"], first.signals[f"{n}_r"]) for r in refs)
+        rc = refs[n]
+        with_ref = [r for r in runs if rc in r.signals]
+        shared = all(_same(r.signals[rc], first.signals[rc]) for r in with_ref)
         if shared:
-            fig.add_trace(line(first.t, first.signals[f"{n}_r"], "reference", REFERENCE, legend=row == 1,
+            fig.add_trace(line(first.t, first.signals[rc], "reference", REFERENCE, legend=row == 1,
                                width=1.2), row=row, col=1)
         for i, r in enumerate(runs):
-            if not shared and f"{n}_r" in r.signals:
-                fig.add_trace(line(r.t, r.signals[f"{n}_r"], f"{r.label} (reference)", run_style(runs, i).color,
+            if not shared and rc in r.signals:
+                fig.add_trace(line(r.t, r.signals[rc], f"{r.label} (reference)", run_style(runs, i).color,
                                    group=r.label, legend=False, dash="dot", width=1.1), row=row, col=1)
             fig.add_trace(styled(r.t, r.signals[n], _name(runs, i, "actual"), dashed(run_style(runs, i)),
                                  group=r.label, legend=row == 1), row=row, col=1)

@@ -9,7 +9,7 @@ from neurotrack.metrics import AT_LIMIT_WARN_FRACTION, saturated_inputs
 from neurotrack.results.plotting import input_limits, plant_from_toml, signal_unit
 from neurotrack.workflows.animate.source import RunOnDisk
 from neurotrack.workflows.report.html import Page, gif, hint, notes, pre, table
-from neurotrack.workflows.report.plots import plant_signals, to_div
+from neurotrack.workflows.report.plots import run_columns, to_div
 from neurotrack.workflows.report.run_figures import Figure, run_figures
 
 TRACKING_COLUMNS = (("rms", "RMS"), ("max_abs", "max |e|"), ("iae", "IAE"), ("final_abs", "final |e|"),
@@ -67,7 +67,7 @@ def settings_table(run: RunOnDisk) -> str:
 
 def metrics_tables(run: RunOnDisk) -> str:
     """Tracking metrics per tracked signal, effort per input (with its limit), each with its unit."""
-    m, kind = run.metrics, plant_signals(run.scenario_toml)
+    m, kind = run.metrics, run_columns(run)   # the declared units (an old run: its plant's)
     out = []
     if m.get("tracking"):
         rows = [(n, _unit(n, kind), *(_value(v, k) for k, _ in TRACKING_COLUMNS)) for n, v in m["tracking"].items()]
