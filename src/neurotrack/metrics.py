@@ -8,7 +8,13 @@
                            "settling_time"}},                                  (tracking_metrics below)
      "effort": {INPUT: {"rms", "max_abs", "at_limit_fraction", "tv_per_s"}},   (effort_metrics below)
      "lyapunov": {"initial", "final", "max", "rise", "max_rise", "rise_fraction"},   (lyapunov_metrics below)
-     "wall_time_s": float, "compile_time_s": float}
+     "wall_time_s": float, "compile_time_s": float,
+     "signals": {COLUMN: {"role": str, "unit": str[, "of": str]}}}   (every recorded column, as declared)
+
+``signals`` (absent in a run directory written before runs declared their columns) gives each column of
+``timeseries.csv`` its role (``plants.signals.COLUMN_ROLES``: time, state, recorded, reference, error, input,
+command, controller, lyapunov), its unit (SI; ``"1"`` unitless, ``"mixed"`` a sum of terms in different units,
+``"count"`` raw actuator counts, ``""`` unknown) and, for a reference or an error, the signal it is ``of``.
 
 ``oracle`` is true when the controller was handed the true plant as its model (``Controller.reads_truth``, the
 ``computed-torque-oracle``): a non-deployable reference, labelled so in every table.

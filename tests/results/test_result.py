@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 
 from neurotrack.metrics import effort_metrics, tracking_metrics
+from neurotrack.plants.signals import Columns, Signal
 from neurotrack.results.result import Result
 from neurotrack.sim import SimSettings
 from neurotrack.sim.simulate import RawRun
@@ -28,7 +29,10 @@ def _fake_scenario(t_final: float = 1.0) -> SimpleNamespace:
     """What ``from_raw`` reads of a scenario: its name, the plant's signal names, the sim settings, TOML."""
     plant = SimpleNamespace(tracked_names=("x",), input_names=("u",), input_limits=lambda: {"u": (-0.5, 0.5)})
     sim = SimSettings(t_final=t_final, dt=0.01, record_dt=0.1, steady_fraction=0.5)
-    loop = SimpleNamespace(plant=plant, sim=sim, controller=SimpleNamespace(reads_truth=False))
+    columns = Columns((Signal("t", "s", "time"), Signal("x", "m", "state"), Signal("e_x", "m", "error", of="x"),
+                       Signal("u", "N", "input")))   # what ``ClosedLoop.columns`` declares
+    loop = SimpleNamespace(plant=plant, sim=sim, controller=SimpleNamespace(reads_truth=False),
+                           columns=lambda: columns)
     return SimpleNamespace(name="fake", loop=loop, to_toml=lambda: 'name = "fake"\n')
 
 
@@ -138,3 +142,25 @@ def test_plot_creates_the_directory_it_is_given(tmp_path):
     out = tmp_path / "figs" / "new"   # the README's res.plot("figs/") on a fresh checkout
     made = _result().plot(out)
     assert made and all(p.parent == out and p.suffix == ".png" and p.stat().st_size > 0 for p in made)
+
+
+def test_a_result_carries_its_declared_columns_into_metrics_json(tmp_path):
+    t = np.linspace(0.0, 1.0, 11)
+    recs = {"t": t, "x": t, "e_x": 0.1 * t, "u": -t, "extra": t}   # "extra": recorded, declared by no one
+    res = Result.from_raw(_raw(recs, False, 10), _fake_scenario())
+    assert list(res.columns) == ["t", "x", "e_x", "u", "extra"] and res.tracked == ("x",)
+    signals = res.metrics()["signals"]
+    assert signals["e_x"] == {"role": "error", "unit": "m", "of": "x"} and signals["t"] == {"role": "time", "unit": "s"}
+    assert signals["extra"] == {"role": "controller", "unit": ""}       # unknown, not guessed from its name
+    res.save(tmp_path, plots=False)
+    assert json.loads((tmp_path / "metrics.json").read_text())["signals"] == signals
+    assert Columns.from_json(signals).errors() == {"x": "e_x"}
+
+
+def test_the_tracked_errors_are_the_declared_error_columns():
+    """The metrics judge the column declared as x's error, whatever its name."""
+    t = np.linspace(0.0, 1.0, 11)
+    columns = Columns((Signal("t", "s", "time"), Signal("x_err", "m", "error", of="x"), Signal("u", "N", "input")))
+    res = Result(scenario="hand", signals={"t": t, "x_err": np.full_like(t, 0.5), "u": t}, tracked=("x",),
+                 inputs=("u",), dt=0.1, mode="continuous", t_final=1.0, steady_fraction=0.5, columns=columns)
+    assert res.metrics()["tracking"]["x"]["rms"] == pytest.approx(0.5, rel=1e-12)
