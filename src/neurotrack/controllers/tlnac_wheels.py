@@ -51,6 +51,7 @@ from neurotrack.description import option, param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.networks.leakage import LeakageFields
 from neurotrack.plants.base import Plant
+from neurotrack.plants.signals import COUNT, Signal
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
 from neurotrack.tasks.actuator_space import actuator_errors
@@ -175,6 +176,16 @@ class TLNACWheels(LeakageFields, Controller):
         signals["norm_W"] = norm(c["W"])
         signals["norm_V"] = norm(c["V"])
         return u, {"phi_err": e, "W": Wdot, "V": Vdot}, signals
+
+    def declared_signals(self) -> tuple[Signal, ...]:
+        """PWM counts and the wheel-rate demands (commands), r = φ̃' + Λφ̃ (rad/s), the network's output f in
+        counts (it adds to them), the weight norms."""
+        wheels = list(enumerate(self.model.actuator_names, 1))   # the motors whose speeds the plant measures
+        return (*(Signal(f"pwm{i}", COUNT, "command") for i, _ in wheels),
+                *(Signal(f"wd{i}", "rad/s", "command", of=w) for i, w in wheels),
+                *(Signal(f"r{i}", "rad/s", "controller", of=w) for i, w in wheels),
+                *(Signal(f"f{i}", COUNT, "controller") for i, _ in wheels),
+                Signal("norm_W", "1", "controller"), Signal("norm_V", "1", "controller"))
 
     def update(self, c: dict[str, Array], cdot: dict[str, Array], sample_time: float) -> dict[str, Array]:
         """Forward Euler with the firmware's hard-coded period (``firmware.dt``), as ``inte += 0.1*error``."""
