@@ -11,7 +11,8 @@ import pandas as pd
 import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "sweep"))
-from dask_processes import env, scheduler, start, stop  # noqa: E402  (the sweep tests' cluster processes)
+from dask_processes import cluster as dask_cluster  # noqa: E402  (the sweep tests' cluster processes)
+from dask_processes import env  # noqa: E402
 
 from neurotrack.workflows.league.tuned import from_toml  # noqa: E402
 
@@ -24,19 +25,9 @@ ARGS = ["league", "--plants", "two-link-arm", "--controllers", "pid,computed-tor
 
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory):
-    from distributed import Client
-
     tmp = tmp_path_factory.mktemp("league-cluster")
-    cache = tmp / "jax-cache"
-    with scheduler(tmp, cache) as (address, info):
-        worker = start(["dask", "worker", "--scheduler-file", str(info), "--nworkers", "2", "--nthreads", "1",
-                        "--host", "127.0.0.1", "--no-dashboard", "--death-timeout", "60"], cache, tmp / "worker.log")
-        try:
-            with Client(address, timeout="30s") as client:
-                client.wait_for_workers(2, timeout=120)
-            yield address, cache
-        finally:
-            stop(worker)
+    with dask_cluster(tmp, tmp / "jax-cache") as address:
+        yield address, tmp / "jax-cache"
 
 
 def test_a_league_on_dask_equals_the_league_here(cluster, tmp_path):

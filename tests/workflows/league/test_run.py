@@ -118,6 +118,10 @@ def test_a_winner_only_where_its_interval_clears_the_runner_up():
     (["--condition", "x:truth.weight.scale=2"], "unknown role 'truth.weight'"),
     (["--plants", "nosuch"], "--plants: unknown plant or robot nosuch"),
     (["--seeds", "0"], "--seeds: must be at least 1"),
+    (["--budget", "0", "--tune"], "--budget: must be at least 1"),
+    (["--gains", "best"], "--gains 'best': expected one of both, shipped, tuned"),
+    (["--tuned", "/nonexistent/tuned.toml"], "--tuned /nonexistent/tuned.toml: no such file"),
+    (["--tune", "--tuned", "/nonexistent/tuned.toml"], "--tuned: not with --tune"),
 ])
 def test_bad_input_is_one_line_and_exit_2_and_writes_nothing(args, needle, tmp_path):
     out = tmp_path / "lg"

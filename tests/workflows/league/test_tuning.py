@@ -1,12 +1,10 @@
 """Tuned alike: the generated search space, the objective's price on effort, a pair's study, and a league that
-tunes, runs both gains, sets them side by side, resumes its studies and refuses bad input in one line."""
+tunes, runs both gains, sets them side by side and resumes its studies (its bad input: test_run.py)."""
 
 from __future__ import annotations
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pandas as pd
@@ -160,19 +158,3 @@ def test_a_rerun_resumes_the_studies_and_the_groups(league, monkeypatch):
     again = run_league(spec, out, plots=False, workers=1)
     assert again.summary["groups_computed"] == 0
     assert again.summary["tuning"] == first.summary["tuning"]
-
-
-@pytest.mark.parametrize(("args", "needle"), [
-    (["--budget", "0", "--tune"], "--budget: must be at least 1"),
-    (["--gains", "best"], "--gains 'best': expected one of both, shipped, tuned"),
-    (["--tuned", "/nonexistent/tuned.toml"], "--tuned /nonexistent/tuned.toml: no such file"),
-    (["--tune", "--tuned", "/nonexistent/tuned.toml"], "--tuned: not with --tune"),
-])
-def test_bad_tuning_input_is_one_line_and_exit_2_and_writes_nothing(args, needle, tmp_path):
-    out = tmp_path / "lg"
-    proc = subprocess.run([sys.executable, "-m", "neurotrack.cli", "league", "--quick", "--out", str(out), *args],
-                          capture_output=True, text=True, timeout=300)
-    assert proc.returncode == 2, proc.stderr
-    lines = [ln for ln in proc.stderr.strip().splitlines() if ln.strip()]
-    assert len(lines) == 1 and needle in lines[0], proc.stderr
-    assert not out.exists()

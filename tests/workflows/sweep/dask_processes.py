@@ -54,3 +54,19 @@ def scheduler(tmp: Path, cache: Path) -> Iterator[tuple[str, Path]]:
         yield json.loads(info.read_text())["address"], info
     finally:
         stop(proc)
+
+
+@contextlib.contextmanager
+def cluster(tmp: Path, cache: Path, workers: int = 2) -> Iterator[str]:
+    """A scheduler and ``workers`` worker processes (1 thread each) on 127.0.0.1, all joined; yields the address."""
+    from distributed import Client
+
+    with scheduler(tmp, cache) as (address, info):
+        worker = start(["dask", "worker", "--scheduler-file", str(info), "--nworkers", str(workers), "--nthreads", "1",
+                        "--host", "127.0.0.1", "--no-dashboard", "--death-timeout", "60"], cache, tmp / "worker.log")
+        try:
+            with Client(address, timeout="30s") as client:
+                client.wait_for_workers(workers, timeout=120)
+            yield address
+        finally:
+            stop(worker)

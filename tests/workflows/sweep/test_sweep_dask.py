@@ -9,7 +9,8 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from dask_processes import env, scheduler, start, stop
+from dask_processes import cluster as dask_cluster
+from dask_processes import env
 
 pytest.importorskip("distributed")
 
@@ -26,18 +27,8 @@ def cache(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def cluster(tmp_path_factory, cache):
     """``dask scheduler`` + ``dask worker`` (2 processes, 1 thread each) on 127.0.0.1; yields the address."""
-    from distributed import Client
-
-    tmp = tmp_path_factory.mktemp("cluster")
-    with scheduler(tmp, cache) as (address, info):
-        worker = start(["dask", "worker", "--scheduler-file", str(info), "--nworkers", "2", "--nthreads", "1",
-                        "--host", "127.0.0.1", "--no-dashboard", "--death-timeout", "60"], cache, tmp / "worker.log")
-        try:
-            with Client(address, timeout="30s") as client:
-                client.wait_for_workers(2, timeout=120)
-            yield address
-        finally:
-            stop(worker)
+    with dask_cluster(tmp_path_factory.mktemp("cluster"), cache) as address:
+        yield address
 
 
 def run_cli(args: list[str], cache: Path) -> subprocess.CompletedProcess:
