@@ -28,9 +28,14 @@ INTRO = """
 - **Robots**: each distinct plant of the bundled scenarios (the two differential drives of the MLP and
   dynamic-NN papers are two robots), running from its first scenario, which fixes its own reference (`paper`)
   and the run's settings. **Pairs**: every law that robot's scenario builds with (`neurotrack list --pairs`).
-  **Gains**: the shipped ones — the law's own scenario on that robot where there is one (its paper's), the law's
-  defaults elsewhere. Nothing here is tuned: `--tune` (every pair tuned alike on a training set, judged on held-out
-  conditions) is not built yet, so a law's defaults far from its paper's robot are part of what is measured.
+  **Gains**: each pair twice — at its shipped gains (the law's own scenario on that robot where there is one, its
+  paper's; the law's defaults elsewhere) and at its tuned gains (`src/neurotrack/workflows/league/tuned.toml`,
+  made by `neurotrack league --tune`: the same budget of 32 Optuna trials for every pair, each gain a decade
+  either side of its shipped value, on the training set — the pair's own reference under `nominal` and
+  `wrong-model`, seeds of their own — minimizing the steady RMS with a price on the time an input spends at its
+  limit). The tables rank each pair once, at its tuned gains; *Tuned against shipped gains* sets the two side by
+  side on the training conditions and on the held-out cells (every other reference and condition, none of which
+  the study saw), so overfitting shows.
 - **Conditions** (`src/neurotrack/workflows/league/conditions.toml`) are written in the plants' uncertainty roles
   (`Plant.uncertain_keys`: mass, inertia, gravity, viscous, coulomb, disturbance, limit, initial), so each means
   the same on every robot; a role a robot lacks is left out and its rows say so (`notes` in `league.parquet`: the
@@ -96,9 +101,12 @@ def main() -> int:
         old.unlink()
     for robot in sorted(cells["robot"].unique()):
         heatmap(cells, robot, target)
-    body = markdown(cells, json.loads((target / "league.json").read_text()))  # = the command's league.md
-    header = (f"<!-- made by python scripts/league_docs.py at commit {commit()}: the output of the command below; "
-              "every number is recomputed from docs/league/league.parquet by tests/test_docs_league.py -->\n\n")
+    summary = json.loads((target / "league.json").read_text())
+    body = markdown(cells, summary)  # = the command's league.md
+    ran = summary.get("commit") or summary.get("tuning_meta", {}).get("commit") or commit()
+    header = (f"<!-- made by python scripts/league_docs.py from a league run at commit {ran}: the output of the "
+              "command below; every number is recomputed from docs/league/league.parquet by "
+              "tests/test_docs_league.py -->\n\n")
     images = "\n".join(f"![{p.stem}](league/{p.name})" for p in sorted(target.glob("heatmap-*.png")))
     (DOCS / "league.md").write_text(header + body + INTRO + "\n## Heatmaps\n\n" + images + "\n")
     block = claims(cells)

@@ -137,7 +137,7 @@ def run_league(spec: LeagueSpec, out: str | Path, console: Console | None = None
         for g in groups:  # a group written before rows had a gains column
             frames[g.name] = frames[g.name].assign(gains=g.entrant.gains)
         rows = pd.concat([frames[g.name] for g in groups], ignore_index=True)
-        summary = {"spec": asdict(spec), "groups": len(groups), "groups_computed": len(todo),
+        summary = {"spec": asdict(spec), "commit": commit(), "groups": len(groups), "groups_computed": len(todo),
                    "groups_resumed": len(groups) - len(todo), "cells": int(len(rows)),
                    "not_applicable": skipped, "peaks": {k: asdict(v) for k, v in peaks.items()},
                    "conditions": {c.name: c.about for c in conds}, "workers": workers, "scheduler": scheduler,
