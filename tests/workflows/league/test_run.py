@@ -122,6 +122,7 @@ def test_a_winner_only_where_its_interval_clears_the_runner_up():
     (["--gains", "best"], "--gains 'best': expected one of both, shipped, tuned"),
     (["--tuned", "/nonexistent/tuned.toml"], "--tuned /nonexistent/tuned.toml: no such file"),
     (["--tune", "--tuned", "/nonexistent/tuned.toml"], "--tuned: not with --tune"),
+    (["--tune", "--gains", "shipped"], "--tune: not with --gains shipped"),
 ])
 def test_bad_input_is_one_line_and_exit_2_and_writes_nothing(args, needle, tmp_path):
     out = tmp_path / "lg"

@@ -49,6 +49,8 @@ def resolve(spec: LeagueSpec) -> tuple[Catalog, list[Condition], list[ReferenceD
         raise ConfigError(f"--budget: must be at least 1, got {spec.budget}")
     if spec.gains not in GAINS:
         raise ConfigError(f"--gains {spec.gains!r}: expected one of {', '.join(GAINS)}")
+    if spec.tune and spec.gains == "shipped":
+        raise ConfigError("--tune: not with --gains shipped (which runs no tuned gains)")
     if spec.tune and spec.tuned_file:
         raise ConfigError("--tuned: not with --tune (which tunes afresh and writes OUT/tuned.toml)")
     if spec.tuned_file and not Path(spec.tuned_file).is_file():
