@@ -11,7 +11,18 @@ adds, per scenario, where one more warm process spends its time (imports, buildi
 tracing, lowering and backend compile or cache load, the run, the rest). ``--batch N ...`` measures the
 compile time of ``N`` perturbed runs of ``--batch-scenario`` as one batch (no cache).
 
+``--figures`` measures instead ``neurotrack run NAME --out DIR``, the run with its files and figures, as a user
+runs it: each variant a fresh process, in turn (the machine's drift hits them all), ``--repeat`` times, on a
+cache the variant's own untimed first process filled (the store's key covers neurotrack's code, so each source
+tree has its entries): ``--no-plots``; ``--out`` (the figures drawn by the figure process,
+``neurotrack.results.figure_worker``); ``--out`` with ``NEUROTRACK_NO_FIGURE_WORKER=1`` (drawn in the command's
+process); and, with ``--before SRC``, ``--out`` with another tree's package (the code before a change). Then the
+cold first process of each (a new, empty cache; ``--cold`` of them), and where one warm process with ``--out``
+spends its time, with the figure process and without (the Python equivalent of the command, instrumented).
+
     python scripts/startup.py [--scenarios NAME ...] [--warm 2] [--phases] [--batch 100 1000] [--out runs/startup.md]
+    python scripts/startup.py --figures [--scenarios wmr-mlp-computed-torque] [--repeat 7] [--cold 2] \
+        [--before /tmp/before/src] [--out docs/bench/first_run.md]
 """
 
 from __future__ import annotations
@@ -22,6 +33,7 @@ import os
 import platform
 import re
 import shutil
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -84,6 +96,95 @@ print(json.dumps({"compile": res[0].compile_time_s, "run": res[0].wall_time_s * 
 """
 
 
+FIGURE_PHASES = r"""
+import os, sys, time
+t0 = time.perf_counter()
+name, out, worker = sys.argv[1], sys.argv[2], sys.argv[3] == "1"
+argv = ["run", name, "--out", out]
+if worker:  # as neurotrack.cli.entry does
+    from neurotrack.results.figure_worker import prestart
+    prestart(argv)
+from neurotrack.infra.host import configure, import_jax, stores_programs
+import_jax()
+import jax
+configure(store_programs=True)
+if stores_programs():
+    from neurotrack.sim.stored_programs import load_ahead
+    load_ahead("startup.py figures\0" + name)
+os.environ.setdefault("MPLBACKEND", "Agg")
+jax.config.update("jax_enable_x64", True)
+t1 = time.perf_counter()
+import contextlib, io, json
+import neurotrack.cli  # noqa: F401  (the modules `neurotrack run` loads)
+from neurotrack.commands._console import print_run
+from neurotrack.infra.outdir import output_dir
+from neurotrack.results import figure_worker, figures, plotting, result
+from neurotrack.results.runner import run_scenario
+from neurotrack.scenarios import load_scenario
+t2 = time.perf_counter()
+spans = {}
+
+def timed(key, fn):
+    def wrapped(*a, **k):
+        s = time.perf_counter()
+        try:
+            return fn(*a, **k)
+        finally:
+            spans[key] = spans.get(key, 0.0) + time.perf_counter() - s
+    return wrapped
+
+plotting.start_figures = timed("figure data + hand-over", plotting.start_figures)
+plotting.figure_data = timed("figure data", plotting.figure_data)
+result.write_csv = timed("csv", result.write_csv)
+figure_worker.collect = timed("wait for the figure process", figure_worker.collect)
+save = figures.save_figure
+
+def save_timed(fig, out, fname, made):  # in this process: each figure's layout and save
+    s = time.perf_counter()
+    fig.tight_layout()
+    spans[f"{fname}: layout"] = time.perf_counter() - s
+    fig.tight_layout = lambda: None
+    s = time.perf_counter()
+    save(fig, out, fname, made)
+    spans[f"{fname}: save"] = time.perf_counter() - s
+
+figures.save_figure = save_timed
+draw = figures.draw
+
+def draw_timed(d, fname):
+    if "matplotlib import" not in spans:
+        s = time.perf_counter()
+        import matplotlib.pyplot  # noqa: F401
+        spans["matplotlib import"] = time.perf_counter() - s
+    s = time.perf_counter()
+    try:
+        return draw(d, fname)
+    finally:
+        spans[f"{fname}: build"] = time.perf_counter() - s
+
+figures.draw = draw_timed
+sc = load_scenario(name, [])
+t3 = time.perf_counter()
+res = run_scenario(sc)
+t4 = time.perf_counter()
+with contextlib.redirect_stdout(io.StringIO()):
+    print_run(res.metrics())
+t5 = time.perf_counter()
+with output_dir(out) as tmp:
+    written = res.save(tmp, plots=True)
+t6 = time.perf_counter()
+assert all((__import__("pathlib").Path(out) / p.name).is_file() for p in written)
+print(json.dumps({"imports (jax)": t1 - t0, "imports (neurotrack)": t2 - t1, "build": t3 - t2,
+                  "program": res.compile_time_s, "run": res.wall_time_s, "run_scenario": t4 - t3,
+                  "metrics + print": t5 - t4, "save (files + figures)": t6 - t5, **spans,
+                  "worker": dict(figure_worker.last_times), "total": t6 - t0}), flush=True)
+os._exit(0)
+"""
+
+VARIANTS = {"--no-plots": (["--no-plots"], {}), "--out": ([], {}),
+            "--out, figures in-process": ([], {"NEUROTRACK_NO_FIGURE_WORKER": "1"})}
+
+
 def _env(cache: Path | None, store: bool = True) -> dict[str, str]:
     """This environment less XLA_FLAGS, with the cache in ``cache`` (or none), the program store on or off."""
     drop = ("XLA_FLAGS", "NEUROTRACK_NO_CACHE", "NEUROTRACK_CACHE_DIR", "NEUROTRACK_NO_STORE")
@@ -130,6 +231,104 @@ def batch_compile(name: str, n: int, t_final: float | None = None) -> dict[str, 
     done = subprocess.run([sys.executable, "-c", BATCH, name, str(n), *extra], capture_output=True, text=True,
                           env=_env(None), check=True)
     return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+def run_out(name: str, cache: Path, args: list[str], extra: dict[str, str], src: str | None = None) -> float:
+    """One ``neurotrack run NAME --out DIR ARGS`` process (``src``: another tree's package): its wall time, after
+    checking that it wrote every file a run writes (and, with figures, at least one PNG)."""
+    out = Path(tempfile.mkdtemp(prefix="neurotrack-figures-")) / "run"
+    env = {**_env(cache), **extra}
+    if src is not None:
+        env["PYTHONPATH"] = str(Path(src).resolve())
+    try:
+        t0 = time.perf_counter()
+        done = subprocess.run([sys.executable, "-m", "neurotrack.cli", "run", name, "--out", str(out), *args],
+                              capture_output=True, text=True, env=env)
+        wall = time.perf_counter() - t0
+        if done.returncode not in (0, 3):
+            raise RuntimeError(f"{name}: exit {done.returncode}\n{done.stdout[-2000:]}\n{done.stderr[-2000:]}")
+        files = {p.name for p in out.iterdir()}
+        if not {"metrics.json", "timeseries.csv"} <= files or (
+                "--no-plots" not in args and not any(f.endswith(".png") for f in files)):
+            raise RuntimeError(f"{name}: {out} holds only {sorted(files)}")
+        return wall
+    finally:
+        shutil.rmtree(out.parent, ignore_errors=True)
+
+
+def figure_phases(name: str, cache: Path, worker: bool) -> dict:
+    """Where one warm process with ``--out`` spends its time (``FIGURE_PHASES``), ``worker``: with the figure
+    process; "start + exit" is the process's wall time less what the script measured inside."""
+    out = Path(tempfile.mkdtemp(prefix="neurotrack-figures-")) / "run"
+    env = {**_env(cache), **({} if worker else {"NEUROTRACK_NO_FIGURE_WORKER": "1"})}
+    try:
+        t0 = time.perf_counter()
+        done = subprocess.run([sys.executable, "-c", FIGURE_PHASES, name, str(out), "1" if worker else "0"],
+                              capture_output=True, text=True, env=env, check=True)
+        wall = time.perf_counter() - t0
+    finally:
+        shutil.rmtree(out.parent, ignore_errors=True)
+    p = json.loads(done.stdout.strip().splitlines()[-1])
+    p["start + exit"] = wall - p["total"]
+    p["process"] = wall
+    return p
+
+
+def _stats(xs: list[float]) -> str:
+    return f"{statistics.median(xs):.2f} | {min(xs):.2f}"
+
+
+def measure_figures(name: str, repeat: int, cold: int, before: str | None) -> list[str]:
+    """The ``--figures`` tables of one scenario, as Markdown."""
+    variants = {k: (a, e, None) for k, (a, e) in VARIANTS.items()}
+    if before:
+        variants["--out, before"] = ([], {}, before)
+    cache = Path(tempfile.mkdtemp(prefix="neurotrack-startup-"))
+    lines = [f"### `neurotrack run {name} --out DIR`", ""]
+    try:
+        for args, extra, src in variants.values():  # untimed: fills the cache for this tree, then once more warm
+            for _ in range(2):
+                run_out(name, cache, args, extra, src)
+        warm: dict[str, list[float]] = {k: [] for k in variants}
+        for _ in range(repeat):
+            for k, (args, extra, src) in variants.items():
+                warm[k].append(run_out(name, cache, args, extra, src))
+                print(f"{name} warm {k}: {warm[k][-1]:.2f} s", file=sys.stderr, flush=True)
+        phases_on = [figure_phases(name, cache, True) for _ in range(2)][-1]
+        phases_off = [figure_phases(name, cache, False) for _ in range(2)][-1]
+    finally:
+        shutil.rmtree(cache, ignore_errors=True)
+    colds: dict[str, list[float]] = {k: [] for k in variants}
+    for _ in range(cold):
+        for k, (args, extra, src) in variants.items():
+            fresh = Path(tempfile.mkdtemp(prefix="neurotrack-startup-"))
+            try:
+                colds[k].append(run_out(name, fresh, args, extra, src))
+            finally:
+                shutil.rmtree(fresh, ignore_errors=True)
+            print(f"{name} cold {k}: {colds[k][-1]:.2f} s", file=sys.stderr, flush=True)
+    base = statistics.median(warm["--no-plots"])
+    lines += [f"Whole process, wall s: warm ({repeat} processes of each, in turn), cold ({cold}: a new, empty cache "
+              "each)", "", "| variant | warm median | warm min | warm median − `--no-plots`'s | cold median | "
+              "cold min |", "|---|---:|---:|---:|---:|---:|"]
+    for k in variants:
+        cold_cells = _stats(colds[k]) if colds[k] else "– | –"
+        lines.append(f"| {k} | {_stats(warm[k])} | {statistics.median(warm[k]) - base:+.2f} | {cold_cells} |")
+    lines += ["", "One warm process with `--out`, its phases (s; with the figure process, and with the figures drawn "
+              "in the command's process):", "", "| phase | figure process | in-process |", "|---|---:|---:|"]
+    skip = {"worker", "total", "process"}
+    keys = [k for k in phases_on if k not in skip] + [k for k in phases_off if k not in skip and k not in phases_on]
+    for k in keys:
+        a, b = phases_on.get(k), phases_off.get(k)
+        lines.append(f"| {k} | {'' if a is None else f'{a:.3f}'} | {'' if b is None else f'{b:.3f}'} |")
+    lines.append(f"| **whole process** | **{phases_on['process']:.3f}** | **{phases_off['process']:.3f}** |")
+    w = phases_on.get("worker") or {}
+    if w:
+        draws = " + ".join(f"{x:.3f}" for x in w.get("draw_s", []))
+        lines += ["", f"The figure process (its own clock, from its start): importing matplotlib and drawing a first "
+                  f"small figure {w.get('warm_up_s', 0):.3f} s, then idle until the run's data came "
+                  f"{w.get('waited_s', 0):.3f} s, drawing (its share and its fork's, at once) {draws} s."]
+    return [*lines, ""]
 
 
 def measure(name: str, warm: int) -> dict[str, dict[str, float]]:
@@ -199,8 +398,10 @@ def _header(argv: list[str]) -> list[str]:
     """Date, machine and the command, for the table's reader."""
     import jax
 
+    load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
     return [f"Measured {date.today().isoformat()} on {_cpu()}, {os.cpu_count()} cores, Python "
-            f"{platform.python_version()}, jax {jax.__version__}: `python scripts/startup.py {' '.join(argv)}`", ""]
+            f"{platform.python_version()}, jax {jax.__version__}, load average {load} at the start: "
+            f"`python scripts/startup.py {' '.join(argv)}`", ""]
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -215,10 +416,20 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--batch-scenario", default="wmr-dnn-indirect")
     ap.add_argument("--batch-t", type=float, default=None, help="sim.t_final of the batch runs (default: scenario's)")
     ap.add_argument("--skip-startup", action="store_true", help="only the --phases / --batch tables")
+    ap.add_argument("--figures", action="store_true", help="instead: `run NAME --out DIR`, warm and cold, phases")
+    ap.add_argument("--repeat", type=int, default=7, help="--figures: warm processes per variant")
+    ap.add_argument("--cold", type=int, default=2, help="--figures: cold processes per variant")
+    ap.add_argument("--before", default=None, help="--figures: src/ of another tree, timed as one more variant")
     ap.add_argument("--out", type=Path, default=Path("runs/startup.md"))
     args = ap.parse_args(argv)
-    names = args.scenarios or [n for n, _ in list_scenarios()]
     lines = _header(sys.argv[1:] if argv is None else argv)
+    if args.figures:
+        for name in args.scenarios or ["wmr-mlp-computed-torque"]:
+            lines += measure_figures(name, args.repeat, args.cold, args.before)
+        lines.append("Load average at the end: " + ", ".join(f"{x:.1f}" for x in os.getloadavg()) + ".")
+        _write(args.out, lines)
+        return
+    names = args.scenarios or [n for n, _ in list_scenarios()]
     if not args.skip_startup:
         rows = {}
         for name in names:
@@ -237,9 +448,13 @@ def main(argv: list[str] | None = None) -> None:
             brow[n] = batch_compile(args.batch_scenario, n, args.batch_t)
             print(f"batch {n}: {json.dumps(brow[n])}", file=sys.stderr, flush=True)
         lines += [*batch_table(args.batch_scenario, brow, args.batch_t), ""]
+    _write(args.out, lines)
+
+
+def _write(out: Path, lines: list[str]) -> None:
     text = "\n".join(lines)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(text)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(text)
     print(text)
 
 

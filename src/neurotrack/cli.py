@@ -145,7 +145,8 @@ def entry() -> None:
     programs without tracing them, ahead on a thread, see ``neurotrack.sim.program_store``), ending the
     process once its output is flushed, its threads joined and its exit handlers run, without the
     interpreter's teardown (freeing JAX's backend and every module, a noticeable part of a warm run, for
-    nothing: the process is ending)."""
+    nothing: the process is ending). A run that saves figures starts the process that will draw them first
+    (``neurotrack.results.figure_worker``)."""
     import atexit
     import contextlib
     import logging
@@ -155,6 +156,9 @@ def entry() -> None:
     from neurotrack.infra.host import configure, import_jax, stores_programs
 
     _catch_interrupts()  # first: a Ctrl-C while JAX is imported is one line and exit 130 too
+    from neurotrack.results.figure_worker import prestart
+
+    prestart(sys.argv[1:])  # a run that saves figures: matplotlib starts in its own process while JAX does here
     try:
         import_jax()  # before configure(), which imports JAX
         configure(store_programs=True)

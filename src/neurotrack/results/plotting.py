@@ -4,22 +4,37 @@ Every axis carries its unit: ``signal_unit`` knows the unit of each named signal
 (``e_x`` is x's error, ``x_r`` its reference, ``eid_v``/``xnn_v`` an identifier's error and estimate of v,
 ``ie_q1`` the integral of q1's error), as the plant's Signals table declares them (``Plant.signals``: ``u1``
 is a voltage on the Mecanum robot, unitless on the DNN plant). ``input_limits`` reads a plant's actuator limits
-off its own ``saturate``.
+off its own ``saturate``. The figures themselves are drawn by ``neurotrack.results.figures`` from plain data
+(``figure_data``), in the command line's figure process when it has one (``neurotrack.results.figure_worker``).
 """
 
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-import matplotlib.pyplot as plt
 import numpy as np
 
 from neurotrack.plants.signals import UNITS as UNITS  # the units of the signals that are no plant's own
 from neurotrack.plants.signals import axis_unit
+from neurotrack.results import figure_worker
+from neurotrack.results.figures import FigureData, draw_all
+from neurotrack.results.figures import save_figure as save_figure  # the figures' layout and dpi
+from neurotrack.results.figures import weight_norms as weight_norms
 
 BIG = 1e12                          # an input this large is limited by any actuator that has a limit
+
+
+def __getattr__(name: str) -> Any:
+    """``plt`` (``matplotlib.pyplot``, which the workflows' figures import from here) on first use: a run whose
+    figures the figure process draws never imports matplotlib (≈ 0.4 s)."""
+    if name == "plt":
+        import matplotlib.pyplot as plt
+
+        return plt
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def signal_unit(name: str, plant: Any = None) -> str | None:
@@ -67,125 +82,32 @@ def plant_from_doc(doc: Any) -> Any:
         return None
 
 
-def weight_norms(names: Any) -> list[str]:
-    """The ``norm_*`` signals of adaptive weights and estimates (error norms such as norm_e, norm_ec left out)."""
-    return sorted(n for n in names if n.startswith("norm_") and not n.startswith("norm_e"))
-
-
-def save_figure(fig: Any, out: Path | None, name: str, made: list) -> None:
-    """Lay out ``fig``; save it as ``out/name.png`` (the path appended to ``made``), or keep the figure."""
-    fig.tight_layout()
-    if out is None:
-        made.append(fig)
-        return
-    path = out / f"{name}.png"
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    made.append(path)
-
-
-def _stacked(t: Any, s: dict, names: list[str], signals: Any, title: str,
-             limits: dict[str, tuple[float, float]] | None = None) -> Any:
-    """One axis per signal, a shared time axis labelled once, units on every axis."""
-    fig, axes = plt.subplots(len(names), 1, figsize=(7, 1.7 * len(names) + 0.7), sharex=True, squeeze=False)
-    for ax, n in zip(axes[:, 0], names, strict=True):
-        ax.plot(t, s[n], lw=1.1)
-        for bound in (limits or {}).get(n, ()):
-            ax.axhline(bound, color="0.35", ls="--", lw=0.9)
-        ax.set_ylabel(axis_label(n, signals))
-        ax.grid(True, alpha=0.3)
-    if limits and any(n in limits for n in names):
-        axes[0, 0].plot([], [], color="0.35", ls="--", lw=0.9, label="actuator limit")
-        axes[0, 0].legend(fontsize=8, loc="upper right")
-    axes[0, 0].set_title(title)
-    axes[-1, 0].set_xlabel(axis_label("t"))
-    return fig
-
-
-def _path(res: Any, signals: Any) -> Any:
+def figure_data(res: Any, plant: Any = None) -> FigureData:
+    """What ``res``'s figures need, as plain data (``figures.FigureData``): its signals with the axis label of
+    each (``axis_label``, units from ``plant``'s Signals table) and the actuator limits of ``plant``'s inputs."""
+    signals = plant.signals() if plant is not None else None
     s = res.signals
-    fig, ax = plt.subplots(figsize=(5.5, 5))
-    ax.plot(s["x_r"], s["y_r"], "k-", lw=1.2, label="reference")
-    ax.plot(s["x"], s["y"], "--", lw=1.2, label="robot")
-    ax.plot(s["x"][0], s["y"][0], "o", ms=4, label="robot at t = 0")
-    ax.set_xlabel(axis_label("x", signals))
-    ax.set_ylabel(axis_label("y", signals))
-    ax.axis("equal")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(f"{res.scenario}: path")
-    return fig
+    labels = {n: axis_label(n, signals) for n in ("t", *s)}
+    limits = input_limits(plant) if plant is not None and any(n in s for n in res.inputs) else {}
+    return FigureData(res.scenario, dict(s), tuple(res.tracked), tuple(res.inputs), labels, limits)
 
 
-def _lyapunov(res: Any) -> Any:
-    s, t = res.signals, res.t
-    rate = "lyapunov_dot" in s
-    fig, axes = plt.subplots(2 if rate else 1, 1, figsize=(7, 5.2 if rate else 3.2), sharex=True, squeeze=False)
-    ax = axes[0, 0]
-    V = np.asarray(s["lyapunov"], float)
-    if np.all(V > 0):
-        ax.semilogy(t, V)
-    else:
-        ax.plot(t, V)
-    ax.set_ylabel("V")
-    ax.grid(True, alpha=0.3)
-    ax.set_title(f"{res.scenario}: Lyapunov candidate")
-    if rate:
-        axes[1, 0].plot(t, s["lyapunov_dot"], lw=1.0)
-        axes[1, 0].axhline(0.0, color="0.35", lw=0.8)
-        axes[1, 0].set_ylabel("dV/dt (1/s)")
-        axes[1, 0].grid(True, alpha=0.3)
-    axes[-1, 0].set_xlabel(axis_label("t"))
-    return fig
-
-
-def _phase(res: Any, pairs: list[tuple[str, str]], signals: Any) -> Any:
-    s = res.signals
-    fig, axes = plt.subplots(1, len(pairs), figsize=(5 * len(pairs), 4.5), squeeze=False)
-    for ax, (q, dq) in zip(axes[0], pairs, strict=True):
-        ax.plot(s[f"{q}_r"], s[f"{dq}_r"], "k-", lw=0.8, label="reference")
-        ax.plot(s[q], s[dq], "--", lw=0.8, label="plant")
-        ax.set_xlabel(axis_label(q, signals))
-        ax.set_ylabel(axis_label(dq, signals))
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-    fig.suptitle(f"{res.scenario}: phase portraits")
-    return fig
+def start_figures(res: Any, out_dir: str | Path) -> Callable[[], list[Path]]:
+    """Begin saving ``res``'s figures into ``out_dir``: handed to the command line's figure process when it
+    started one (``figure_worker``), which draws them meanwhile; the function returned waits for them (or
+    draws them here, without one or when it failed) and gives their paths once every file is written. Call
+    ``figure_worker.discard()`` instead when giving up."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    data = figure_data(res, plant_from_toml(res.scenario_toml))
+    if not figure_worker.submit(data, out):
+        return lambda: draw_all(data, out)
+    return lambda: figure_worker.collect() or draw_all(data, out)
 
 
 def plot_result(res: Any, out_dir: str | Path | None = None) -> list[Any]:
-    """x–y path, tracking errors, inputs (with the actuator limits), weight norms, Lyapunov trace, phase portraits."""
-    s, t = res.signals, res.t
-    out = Path(out_dir) if out_dir is not None else None
-    if out is not None:
-        out.mkdir(parents=True, exist_ok=True)
-    made: list[Any] = []
-    plant = plant_from_toml(res.scenario_toml)
-    signals = plant.signals() if plant is not None else None
-    if {"x", "y", "x_r", "y_r"} <= s.keys():
-        save_figure(_path(res, signals), out, "path", made)
-    errs = [f"e_{n}" for n in res.tracked if f"e_{n}" in s]
-    if errs:
-        title = f"{res.scenario}: tracking errors (reference − actual)"
-        save_figure(_stacked(t, s, errs, signals, title), out, "errors", made)
-    inputs = [n for n in res.inputs if n in s]
-    if inputs:
-        limits = input_limits(plant) if plant is not None else {}
-        save_figure(_stacked(t, s, inputs, signals, f"{res.scenario}: control inputs", limits), out, "inputs", made)
-    norms = weight_norms(s)
-    if norms:
-        fig, ax = plt.subplots(figsize=(7, 3.2))
-        for n in norms:
-            ax.plot(t, s[n], label=n)
-        ax.set_xlabel(axis_label("t"))
-        ax.set_ylabel("Frobenius norm")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-        ax.set_title(f"{res.scenario}: adaptive weights and estimates")
-        save_figure(fig, out, "weights", made)
-    if "lyapunov" in s and np.abs(s["lyapunov"]).max() > 0:
-        save_figure(_lyapunov(res), out, "lyapunov", made)
-    pairs = [(q, f"d{q}") for q in ("q1", "q2") if {q, f"d{q}", f"{q}_r", f"d{q}_r"} <= s.keys()]
-    if pairs:
-        save_figure(_phase(res, pairs, signals), out, "phase", made)
-    return made
+    """x–y path, tracking errors, inputs (with the actuator limits), weight norms, Lyapunov trace, phase portraits:
+    saved into ``out_dir`` (``start_figures``; the paths returned) or, without one, returned."""
+    if out_dir is not None:
+        return start_figures(res, out_dir)()
+    return draw_all(figure_data(res, plant_from_toml(res.scenario_toml)), None)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -102,15 +103,24 @@ class Result:
         """Write metrics.json, timeseries.csv, scenario.toml and (optionally) the figures."""
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        written = [out / "metrics.json", out / "timeseries.csv"]
-        (out / "metrics.json").write_text(json.dumps(self.metrics(), indent=2))
-        self.to_pandas().to_csv(out / "timeseries.csv")
-        if self.scenario_toml is not None:
-            (out / "scenario.toml").write_text(self.scenario_toml)
-            written.append(out / "scenario.toml")
-        if plots:
-            written += self.plot(out)
-        return written
+        figures = None
+        if plots:  # first: a figure process (the command line's) draws them while the files below are written
+            from neurotrack.results.plotting import start_figures
+
+            figures = start_figures(self, out)
+        try:
+            written = [out / "metrics.json", out / "timeseries.csv"]
+            (out / "metrics.json").write_text(json.dumps(self.metrics(), indent=2))
+            write_csv(self.signals, out / "timeseries.csv")
+            if self.scenario_toml is not None:
+                (out / "scenario.toml").write_text(self.scenario_toml)
+                written.append(out / "scenario.toml")
+        except BaseException:
+            from neurotrack.results import figure_worker
+
+            figure_worker.discard()  # nothing is drawn into ``out`` after this
+            raise
+        return written + (figures() if figures is not None else [])
 
     def plot(self, out_dir: str | Path | None = None) -> list[Any]:
         """The paper-style figures; saved as PNG into ``out_dir`` (paths returned) or returned."""
@@ -118,3 +128,26 @@ class Result:
 
         return plot_result(self, out_dir)
 
+
+def write_csv(signals: dict[str, np.ndarray], path: Path) -> None:
+    """``timeseries.csv``: one row per recorded instant, ``t`` first, the text pandas'
+    ``to_pandas().to_csv(path)`` writes, byte for byte (the shortest text that reads back as the same float64,
+    an empty field for NaN), in a third of its time and without importing pandas; pandas writes any signal
+    that is not a 1-D float64 array."""
+    names = ["t", *(n for n in signals if n != "t")]
+    cols = [np.asarray(signals[n]) for n in names]
+    if any(c.dtype != np.float64 or c.ndim != 1 or len(c) != len(cols[0]) for c in cols):
+        import pandas as pd
+
+        pd.DataFrame(signals).set_index("t").to_csv(path)
+        return
+    field = _field if any(np.isnan(c).any() for c in cols) else repr
+    lines = [",".join(names)]
+    lines += [",".join(map(field, row)) for row in zip(*(c.tolist() for c in cols), strict=True)]
+    lines.append("")
+    with open(path, "w", newline="") as f:
+        f.write(os.linesep.join(lines))
+
+
+def _field(x: float) -> str:
+    return "" if x != x else repr(x)  # NaN is the one float unequal to itself

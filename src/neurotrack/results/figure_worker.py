@@ -1,0 +1,293 @@
+"""A run's figures drawn in a process of their own, started with the command line, off the run's path.
+
+A warm ``neurotrack run NAME --out DIR`` spends ≈ 1.2 s importing JAX and neurotrack and running; its figures
+cost as much again in the same process (importing matplotlib ≈ 0.4 s, then ≈ 0.15 s a figure of matplotlib's
+Python). So ``neurotrack.cli.entry`` calls ``prestart`` first, when its arguments are those of a run that will
+save figures: a process starts (``python`` on this process's ``sys.path``), imports matplotlib and draws one
+small figure (fonts, mathtext), while this process imports JAX and runs, on another core. ``plot_result`` hands it
+the figures' data (``figures.FigureData``: plain arrays and labels, no JAX) with ``render``; it forks once, so
+that two processes draw the figures, each its share (``figures.weight``), and answers once every file is
+written and closed. ``render`` returns those paths, or None when there is no such process or it failed in any
+way, and the caller draws them itself (so an error is raised where it happens, with its traceback).
+
+The worker ignores Ctrl-C (its parent's to handle) and ends at the end of its input: a parent that ends, or is
+killed, without handing it a job ends it too. A parent that gives up waiting (an error, Ctrl-C) ends it and
+its fork before its output directory is removed, so nothing is written there afterwards.
+``NEUROTRACK_NO_FIGURE_WORKER=1`` turns it off (the figures are then drawn in the command's process).
+"""
+
+from __future__ import annotations
+
+import atexit
+import contextlib
+import os
+import pickle
+import signal
+import struct
+import subprocess
+import sys
+import time
+import traceback
+import warnings
+from pathlib import Path
+from typing import IO, Any
+
+OFF_ENV = "NEUROTRACK_NO_FIGURE_WORKER"
+_HEADER = struct.Struct("<Q")
+
+_worker: subprocess.Popen | None = None
+last_times: dict[str, Any] = {}  # the figure process's own phases, of its last answer (for the benchmark)
+
+
+def wants_figures(argv: list[str]) -> bool:
+    """Whether the command line ``argv`` (without the program) is a run that saves figures: ``run`` with
+    ``--out`` and neither ``--no-plots`` nor ``--help``."""
+    return (bool(argv) and argv[0] == "run" and any(a == "--out" or a.startswith("--out=") for a in argv[1:])
+            and not any(a in ("--no-plots", "--help") for a in argv[1:]))
+
+
+def prestart(argv: list[str]) -> bool:
+    """Start the figure process when ``argv`` saves figures (and ``NEUROTRACK_NO_FIGURE_WORKER`` is not set);
+    whether one was started."""
+    global _worker
+    if _worker is not None or os.environ.get(OFF_ENV) or not wants_figures(argv):
+        return False
+    env = {**os.environ, "MPLBACKEND": os.environ.get("MPLBACKEND", "Agg")}
+    # one thread: it forks, and draws nothing multithreaded
+    env.update({k: "1" for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")})
+    code = f"import sys; sys.path[:] = {sys.path!r}; from neurotrack.results.figure_worker import main; main()"
+    try:
+        _worker = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                   stderr=subprocess.DEVNULL, env=env, close_fds=True)
+    except OSError:
+        return False
+    atexit.register(discard)
+    return True
+
+
+def discard() -> None:
+    """End the figure process (and its fork), if one is running; it draws nothing more."""
+    global _worker
+    proc, _worker = _worker, None
+    if proc is None:
+        return
+    for stream in (proc.stdin, proc.stdout):
+        with contextlib.suppress(OSError):
+            stream.close()
+    if proc.poll() is None:
+        proc.terminate()  # it ends its fork, then itself
+        try:
+            proc.wait(timeout=5)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
+
+
+def submit(data: Any, out: Path) -> bool:
+    """Hand the figures of ``data`` to the figure process, to be saved into ``out`` (``collect`` waits for them);
+    whether there is such a process to draw them. It draws once: a second call returns False."""
+    proc = _worker
+    if proc is None or getattr(proc, "submitted", False):
+        return False
+    try:
+        _send(proc.stdin, (data, str(out)))
+        proc.stdin.close()
+    except (OSError, ValueError, pickle.PickleError):
+        discard()
+        return False
+    proc.submitted = True  # type: ignore[attr-defined]
+    return True
+
+
+def collect() -> list[Path] | None:
+    """The paths of the figures ``submit`` handed over, in ``figures.FIGURES``' order, once every one is written
+    and closed; None (nothing to rely on: draw them here) when none were handed over or the process failed."""
+    proc = _worker
+    if proc is None or not getattr(proc, "submitted", False):
+        return None
+    try:
+        reply = _receive(proc.stdout)
+        proc.wait()
+    except (OSError, EOFError, ValueError, pickle.PickleError):
+        reply = None
+    finally:
+        discard()  # on the way out too: Ctrl-C while it draws ends it before the output directory is removed
+    if isinstance(reply, dict):
+        last_times.clear()
+        last_times.update(reply.get("times", {}))
+    if not isinstance(reply, dict) or reply.get("error") is not None:
+        return None
+    paths = [Path(p) for p in reply["paths"]]
+    if not all(p.is_file() for p in paths):
+        return None
+    for category, message in reply.get("warnings", ()):  # what matplotlib said there is said here
+        warnings.warn(message, _category(category), stacklevel=2)
+    return paths
+
+
+def render(data: Any, out: Path) -> list[Path] | None:
+    """``submit`` and ``collect``: the paths, or None when there is no figure process or it failed."""
+    return collect() if submit(data, out) else None
+
+
+def _category(name: str) -> type[Warning]:
+    import builtins
+
+    cls = getattr(builtins, name, None)
+    return cls if isinstance(cls, type) and issubclass(cls, Warning) else UserWarning
+
+
+def _send(stream: IO[bytes], obj: Any) -> None:
+    blob = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    stream.write(_HEADER.pack(len(blob)) + blob)
+    stream.flush()
+
+
+def _receive(stream: IO[bytes]) -> Any:
+    """One object of ``_send``; None at the end of the stream."""
+    head = _read_exactly(stream, _HEADER.size)
+    if head is None:
+        return None
+    blob = _read_exactly(stream, _HEADER.unpack(head)[0])
+    if blob is None:
+        raise EOFError("the figure process ended mid-message")
+    return pickle.loads(blob)
+
+
+def _read_exactly(stream: IO[bytes], n: int) -> bytes | None:
+    chunks, left = [], n
+    while left:
+        chunk = stream.read(left)
+        if not chunk:
+            return None
+        chunks.append(chunk)
+        left -= len(chunk)
+    return b"".join(chunks)
+
+
+# ---- the figure process ----
+
+def _warm_up() -> None:
+    """What the first figure of a process pays once: matplotlib's import, the fonts, the mathtext parser (a
+    log axis's tick labels), a PNG written."""
+    import io
+
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 1, figsize=(2, 2))
+    axes[0].semilogy([0.0, 1.0], [1e-3, 1.0], label="a")
+    axes[0].legend(fontsize=8)
+    axes[0].set_title("warm (s)")
+    axes[1].plot([0.0, 1.0], [0.0, 1.0])
+    fig.tight_layout()
+    fig.savefig(io.BytesIO(), dpi=20)
+    plt.close(fig)
+
+
+def _draw(data: Any, out: Path, names: list[str]) -> dict[str, Any]:
+    """Draw ``names``: {"paths", "warnings", "error"} (a traceback, or None)."""
+    from neurotrack.results.figures import draw_all
+
+    start = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("default")
+        try:
+            paths = [str(p) for p in draw_all(data, out, names)]
+            error = None
+        except BaseException:  # noqa: BLE001  (said to the parent, which draws them itself)
+            paths, error = [], traceback.format_exc()
+    return {"paths": paths, "error": error, "draw_s": [time.perf_counter() - start],
+            "warnings": [(type(w.message).__name__, str(w.message)) for w in caught]}
+
+
+def split(names: list[str], weights: list[int]) -> tuple[list[str], list[str]]:
+    """``names`` in two shares of about equal weight (the heaviest first, each to the lighter share), each
+    in its order in ``names``."""
+    shares: tuple[list[int], list[int]] = ([], [])
+    load = [0, 0]
+    for i in sorted(range(len(names)), key=lambda i: -weights[i]):
+        k = 0 if load[0] <= load[1] else 1
+        shares[k].append(i)
+        load[k] += weights[i]
+    return tuple([names[i] for i in sorted(share)] for share in shares)  # type: ignore[return-value]
+
+
+def _cores() -> int:
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
+
+
+def _render_job(data: Any, out: Path) -> dict[str, Any]:
+    """All figures of ``data``: in two processes (this one and a fork) where there are two cores."""
+    from neurotrack.results.figures import figure_names, weight
+
+    names = figure_names(data)
+    if len(names) < 2 or _cores() < 2 or not hasattr(os, "fork"):
+        return _draw(data, out, names)
+    mine, theirs = split(names, [weight(data, n) for n in names])
+    read, write = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the fork: its share, its answer, and out without any of the parent's exit handlers
+        os.close(read)
+        try:
+            with os.fdopen(write, "wb") as w:
+                _send(w, _draw(data, out, theirs))
+        finally:
+            os._exit(0)
+    os.close(write)
+    global _fork
+    _fork = pid
+    try:
+        ours = _draw(data, out, mine)
+        with os.fdopen(read, "rb") as r:
+            their = _receive(r)
+    finally:
+        os.waitpid(pid, 0)
+        _fork = None
+    if not isinstance(their, dict):
+        their = {"paths": [], "error": "the figure process's fork ended without an answer", "warnings": []}
+    done = {Path(p).stem: p for p in [*ours["paths"], *their["paths"]]}
+    return {"paths": [done[n] for n in names if n in done], "error": ours["error"] or their["error"],
+            "draw_s": ours["draw_s"] + their.get("draw_s", []), "warnings": ours["warnings"] + their["warnings"]}
+
+
+_fork: int | None = None
+
+
+def _terminated(signum: int, frame: object) -> None:
+    """The parent gave up: the fork ends with this process, before either writes anything more."""
+    if _fork is not None:
+        try:
+            os.kill(_fork, signal.SIGKILL)
+            os.waitpid(_fork, 0)
+        except OSError:
+            pass
+    os._exit(1)
+
+
+def main() -> None:
+    """The figure process: warm up, take one job from stdin, draw it, answer on stdout, end."""
+    started = time.perf_counter()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle
+    signal.signal(signal.SIGTERM, _terminated)
+    stdin, stdout = sys.stdin.buffer, sys.stdout.buffer
+    sys.stdout = sys.stderr  # what anything prints stays out of the answer
+    with contextlib.suppress(Exception):  # the job then fails the same way, and says so
+        _warm_up()
+    ready = time.perf_counter()
+    job = _receive(stdin)
+    if job is None:  # the parent ended without a job
+        os._exit(0)
+    got = time.perf_counter()
+    data, out = job
+    try:
+        reply = _render_job(data, Path(out))
+    except BaseException:  # noqa: BLE001
+        reply = {"paths": [], "error": traceback.format_exc(), "warnings": []}
+    # its own phases, for the benchmark (scripts/startup.py --figures), from the start of main()
+    reply["times"] = {"warm_up_s": ready - started, "waited_s": got - ready, "draw_s": reply.get("draw_s", []),
+                      "total_s": time.perf_counter() - started}
+    _send(stdout, reply)
+    os._exit(0)

@@ -1,0 +1,208 @@
+"""A run's paper-style figures drawn from plain data, without JAX: ``FigureData`` holds the signals, their axis
+labels and the actuator limits (``plotting.plot_result`` fills it from the plant), ``figure_names`` says which
+figures a run has, ``draw`` draws one and ``draw_all`` saves them.
+
+Nothing here imports JAX or the plants, so the figures can be drawn in a process of their own
+(``neurotrack.results.figure_worker``) that imports matplotlib while the command line imports JAX and runs.
+
+Where a figure's time goes (`docs/benchmarks.md`, "A warm run with its figures"): matplotlib's Python for the
+ticks, their labels and the layout, ≈ 0.1–0.25 s a figure, not the lines (drawing 6000 points of a line takes
+≈ 1 ms, as Agg already simplifies a path to what its pixels show), so nothing here thins the data.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+DPI = 110
+FIGURES = ("path", "errors", "inputs", "weights", "lyapunov", "phase")   # in the order they are drawn
+
+
+@dataclass(frozen=True)
+class FigureData:
+    """What a run's figures show: ``signals`` by name (``t`` among them), which are tracked (``e_<name>``) and
+    inputs, the axis label of each signal (``labels``; a name without one is its own label) and the actuator
+    limits of the inputs that have them."""
+
+    scenario: str
+    signals: dict[str, np.ndarray]
+    tracked: tuple[str, ...]
+    inputs: tuple[str, ...]
+    labels: dict[str, str] = field(default_factory=dict)
+    limits: dict[str, tuple[float, float]] = field(default_factory=dict)
+
+    @property
+    def t(self) -> np.ndarray:
+        return self.signals["t"]
+
+    def label(self, name: str) -> str:
+        return self.labels.get(name, name)
+
+
+def weight_norms(names: Any) -> list[str]:
+    """The ``norm_*`` signals of adaptive weights and estimates (error norms such as norm_e, norm_ec left out)."""
+    return sorted(n for n in names if n.startswith("norm_") and not n.startswith("norm_e"))
+
+
+def _errors(d: FigureData) -> list[str]:
+    return [f"e_{n}" for n in d.tracked if f"e_{n}" in d.signals]
+
+
+def _inputs(d: FigureData) -> list[str]:
+    return [n for n in d.inputs if n in d.signals]
+
+
+def _pairs(d: FigureData) -> list[tuple[str, str]]:
+    return [(q, f"d{q}") for q in ("q1", "q2") if {q, f"d{q}", f"{q}_r", f"d{q}_r"} <= d.signals.keys()]
+
+
+def figure_names(d: FigureData) -> list[str]:
+    """The figures this run has, in ``FIGURES``' order."""
+    s = d.signals
+    has = {"path": {"x", "y", "x_r", "y_r"} <= s.keys(), "errors": bool(_errors(d)), "inputs": bool(_inputs(d)),
+           "weights": bool(weight_norms(s)), "lyapunov": "lyapunov" in s and np.abs(s["lyapunov"]).max() > 0,
+           "phase": bool(_pairs(d))}
+    return [n for n in FIGURES if has[n]]
+
+
+def weight(d: FigureData, name: str) -> int:
+    """About how long figure ``name`` takes to draw, in axes (matplotlib's time goes to each axis's ticks and
+    labels); a log axis counts double (its tick labels are mathtext)."""
+    return {"path": 2, "errors": 1 + len(_errors(d)), "inputs": 1 + len(_inputs(d)), "weights": 2,
+            "lyapunov": 5 if "lyapunov_dot" in d.signals else 4, "phase": 1 + 2 * len(_pairs(d))}[name]
+
+
+def save_figure(fig: Any, out: Path | None, name: str, made: list) -> None:
+    """Lay out ``fig``; save it as ``out/name.png`` (the path appended to ``made``), or keep the figure."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    if out is None:
+        made.append(fig)
+        return
+    path = out / f"{name}.png"
+    fig.savefig(path, dpi=DPI)
+    plt.close(fig)
+    made.append(path)
+
+
+def draw(d: FigureData, name: str) -> Any:
+    """Figure ``name`` (one of ``figure_names(d)``), laid out by the caller (``save_figure``)."""
+    if name == "path":
+        return _path(d)
+    if name == "errors":
+        return _stacked(d, _errors(d), f"{d.scenario}: tracking errors (reference − actual)")
+    if name == "inputs":
+        return _stacked(d, _inputs(d), f"{d.scenario}: control inputs", d.limits)
+    if name == "weights":
+        return _weights(d)
+    if name == "lyapunov":
+        return _lyapunov(d)
+    if name == "phase":
+        return _phase(d, _pairs(d))
+    raise ValueError(f"no figure {name!r} (one of {', '.join(FIGURES)})")
+
+
+def draw_all(d: FigureData, out: Path | None, names: Iterable[str] | None = None) -> list[Any]:
+    """Figures ``names`` (default: all this run has), saved into ``out`` (paths returned) or returned."""
+    made: list[Any] = []
+    for name in figure_names(d) if names is None else names:
+        save_figure(draw(d, name), out, name, made)
+    return made
+
+
+def _stacked(d: FigureData, names: list[str], title: str, limits: dict[str, tuple[float, float]] | None = None
+             ) -> Any:
+    """One axis per signal, a shared time axis labelled once, units on every axis."""
+    import matplotlib.pyplot as plt
+
+    t, s = d.t, d.signals
+    fig, axes = plt.subplots(len(names), 1, figsize=(7, 1.7 * len(names) + 0.7), sharex=True, squeeze=False)
+    for ax, n in zip(axes[:, 0], names, strict=True):
+        ax.plot(t, s[n], lw=1.1)
+        for bound in (limits or {}).get(n, ()):
+            ax.axhline(bound, color="0.35", ls="--", lw=0.9)
+        ax.set_ylabel(d.label(n))
+        ax.grid(True, alpha=0.3)
+    if limits and any(n in limits for n in names):
+        axes[0, 0].plot([], [], color="0.35", ls="--", lw=0.9, label="actuator limit")
+        axes[0, 0].legend(fontsize=8, loc="upper right")
+    axes[0, 0].set_title(title)
+    axes[-1, 0].set_xlabel(d.label("t"))
+    return fig
+
+
+def _path(d: FigureData) -> Any:
+    import matplotlib.pyplot as plt
+
+    s = d.signals
+    fig, ax = plt.subplots(figsize=(5.5, 5))
+    ax.plot(s["x_r"], s["y_r"], "k-", lw=1.2, label="reference")
+    ax.plot(s["x"], s["y"], "--", lw=1.2, label="robot")
+    ax.plot(s["x"][0], s["y"][0], "o", ms=4, label="robot at t = 0")
+    ax.set_xlabel(d.label("x"))
+    ax.set_ylabel(d.label("y"))
+    ax.axis("equal")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{d.scenario}: path")
+    return fig
+
+
+def _weights(d: FigureData) -> Any:
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 3.2))
+    for n in weight_norms(d.signals):
+        ax.plot(d.t, d.signals[n], label=n)
+    ax.set_xlabel(d.label("t"))
+    ax.set_ylabel("Frobenius norm")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    ax.set_title(f"{d.scenario}: adaptive weights and estimates")
+    return fig
+
+
+def _lyapunov(d: FigureData) -> Any:
+    import matplotlib.pyplot as plt
+
+    s, t = d.signals, d.t
+    rate = "lyapunov_dot" in s
+    fig, axes = plt.subplots(2 if rate else 1, 1, figsize=(7, 5.2 if rate else 3.2), sharex=True, squeeze=False)
+    ax = axes[0, 0]
+    V = np.asarray(s["lyapunov"], float)
+    if np.all(V > 0):
+        ax.semilogy(t, V)
+    else:
+        ax.plot(t, V)
+    ax.set_ylabel("V")
+    ax.grid(True, alpha=0.3)
+    ax.set_title(f"{d.scenario}: Lyapunov candidate")
+    if rate:
+        axes[1, 0].plot(t, s["lyapunov_dot"], lw=1.0)
+        axes[1, 0].axhline(0.0, color="0.35", lw=0.8)
+        axes[1, 0].set_ylabel("dV/dt (1/s)")
+        axes[1, 0].grid(True, alpha=0.3)
+    axes[-1, 0].set_xlabel(d.label("t"))
+    return fig
+
+
+def _phase(d: FigureData, pairs: list[tuple[str, str]]) -> Any:
+    import matplotlib.pyplot as plt
+
+    s = d.signals
+    fig, axes = plt.subplots(1, len(pairs), figsize=(5 * len(pairs), 4.5), squeeze=False)
+    for ax, (q, dq) in zip(axes[0], pairs, strict=True):
+        ax.plot(s[f"{q}_r"], s[f"{dq}_r"], "k-", lw=0.8, label="reference")
+        ax.plot(s[q], s[dq], "--", lw=0.8, label="plant")
+        ax.set_xlabel(d.label(q))
+        ax.set_ylabel(d.label(dq))
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.suptitle(f"{d.scenario}: phase portraits")
+    return fig
