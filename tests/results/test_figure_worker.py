@@ -5,6 +5,7 @@ backend, and timeseries.csv as pandas writes it."""
 from __future__ import annotations
 
 import os
+import signal
 import subprocess
 import sys
 import time
@@ -31,6 +32,8 @@ def arm_result() -> Result:
 @pytest.fixture
 def worker():
     """A figure process as the command line starts one; ended after the test whatever happened."""
+    if figure_worker._cores() < 2:
+        pytest.skip("one core: the command line starts no figure process")
     assert figure_worker.prestart(["run", "x", "--out", "d"])
     yield figure_worker._worker
     figure_worker.discard()
@@ -152,3 +155,23 @@ def test_a_run_result_saves_what_pandas_writes(tmp_path):
     written = res.save(tmp_path, plots=False)
     assert [p.name for p in written] == ["metrics.json", "timeseries.csv", "scenario.toml"]
     assert (tmp_path / "timeseries.csv").read_text() == res.to_pandas().to_csv()
+
+
+def test_ctrl_c_while_the_figures_are_drawn_leaves_nothing(tmp_path):
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "neurotrack.cli", "run", "wmr-mlp-computed-torque", "--set",
+                             "sim.t_final=2", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True, env={**os.environ, "PYTHONUNBUFFERED": "1"})
+    for line in proc.stdout:
+        if "steady window" in line:  # the metrics are printed: the files and figures are being written
+            break
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=120)
+    if proc.returncode == 0:  # it finished first: then it is complete
+        assert sorted(p.name for p in out.glob("*.png")) == ["errors.png", "inputs.png", "lyapunov.png", "path.png",
+                                                              "weights.png"]
+        return
+    assert proc.returncode == 130, (proc.returncode, err)
+    assert err.strip() == "interrupted"
+    time.sleep(2.0)                       # the figure process and its fork are gone: nothing comes afterwards
+    assert not out.exists() and [p.name for p in tmp_path.iterdir()] == []

@@ -1,19 +1,20 @@
 """A run's figures drawn in a process of their own, started with the command line, off the run's path.
 
-A warm ``neurotrack run NAME --out DIR`` spends ≈ 1.2 s importing JAX and neurotrack and running; its figures
-cost as much again in the same process (importing matplotlib ≈ 0.4 s, then ≈ 0.15 s a figure of matplotlib's
-Python). So ``neurotrack.cli.entry`` calls ``prestart`` first, when its arguments are those of a run that will
-save figures: a process starts (``python`` on this process's ``sys.path``), imports matplotlib and draws one
-small figure (fonts, mathtext), while this process imports JAX and runs, on another core. ``plot_result`` hands it
-the figures' data (``figures.FigureData``: plain arrays and labels, no JAX) with ``render``; it forks once, so
-that two processes draw the figures, each its share (``figures.weight``), and answers once every file is
-written and closed. ``render`` returns those paths, or None when there is no such process or it failed in any
-way, and the caller draws them itself (so an error is raised where it happens, with its traceback).
+A warm ``neurotrack run NAME --out DIR`` spends ≈ 1.2 s importing JAX and neurotrack and running; drawn in the
+same process its figures cost about as much again (importing matplotlib ≈ 0.4 s, then ≈ 0.15 s a figure, all of
+it matplotlib's Python: ticks, text, layout). So ``neurotrack.cli.entry`` calls ``prestart`` first, when its
+arguments are those of a run that saves figures and there are two cores or more: a process starts (``python``
+on this process's ``sys.path``), imports matplotlib and draws a small figure (fonts, the mathtext parser), on
+another core, while this one imports JAX and runs. ``plotting.start_figures`` then ``submit``s the figures' data
+(``figures.FigureData``: arrays and labels, nothing of JAX) and the run's files are written meanwhile; the process
+forks once, the two draw their shares (``figures.weight``) at once, and it answers when every file is written
+and closed. ``collect`` returns those paths, or None when there was no such process or it failed in any way,
+and the caller then draws them itself (an error is raised where it happens, with its traceback).
 
-The worker ignores Ctrl-C (its parent's to handle) and ends at the end of its input: a parent that ends, or is
-killed, without handing it a job ends it too. A parent that gives up waiting (an error, Ctrl-C) ends it and
-its fork before its output directory is removed, so nothing is written there afterwards.
-``NEUROTRACK_NO_FIGURE_WORKER=1`` turns it off (the figures are then drawn in the command's process).
+It ignores Ctrl-C (its parent's to handle) and ends at the end of its input: a parent that ends, or is killed,
+without handing it a job ends it too. A parent that gives up (an error, Ctrl-C) ends it and its fork with
+``discard`` before the output directory is removed, so nothing is written there afterwards.
+``NEUROTRACK_NO_FIGURE_WORKER=1`` turns it off (the figures are drawn in the command's process).
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ import signal
 import struct
 import subprocess
 import sys
+import threading
 import time
 import traceback
 import warnings
@@ -47,11 +49,11 @@ def wants_figures(argv: list[str]) -> bool:
 
 
 def prestart(argv: list[str]) -> bool:
-    """Start the figure process when ``argv`` saves figures (and ``NEUROTRACK_NO_FIGURE_WORKER`` is not set);
-    whether one was started."""
+    """Start the figure process when ``argv`` saves figures, this process may run on two cores or more and
+    ``NEUROTRACK_NO_FIGURE_WORKER`` is not set; whether one was started."""
     global _worker
-    if _worker is not None or os.environ.get(OFF_ENV) or not wants_figures(argv):
-        return False
+    if _worker is not None or os.environ.get(OFF_ENV) or not wants_figures(argv) or _cores() < 2:
+        return False  # (on one core a second process only takes turns with this one)
     env = {**os.environ, "MPLBACKEND": os.environ.get("MPLBACKEND", "Agg")}
     # one thread: it forks, and draws nothing multithreaded
     env.update({k: "1" for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")})
@@ -71,9 +73,6 @@ def discard() -> None:
     proc, _worker = _worker, None
     if proc is None:
         return
-    for stream in (proc.stdin, proc.stdout):
-        with contextlib.suppress(OSError):
-            stream.close()
     if proc.poll() is None:
         proc.terminate()  # it ends its fork, then itself
         try:
@@ -81,6 +80,9 @@ def discard() -> None:
         except subprocess.TimeoutExpired:
             proc.kill()
             proc.wait()
+    for stream in (proc.stdin, proc.stdout):  # after: a job still being written fails, and lets go of the pipe
+        with contextlib.suppress(OSError, ValueError):
+            stream.close()
 
 
 def submit(data: Any, out: Path) -> bool:
@@ -90,13 +92,22 @@ def submit(data: Any, out: Path) -> bool:
     if proc is None or getattr(proc, "submitted", False):
         return False
     try:
-        _send(proc.stdin, (data, str(out)))
-        proc.stdin.close()
-    except (OSError, ValueError, pickle.PickleError):
+        blob = pickle.dumps((data, str(out)), protocol=pickle.HIGHEST_PROTOCOL)
+    except (pickle.PickleError, TypeError, AttributeError):
         discard()
         return False
+    # written by a thread: the pipe holds 64 KiB, and a process still warming up reads it only then, while
+    # this one has its files to write meanwhile
+    writer = threading.Thread(target=_write_job, args=(proc, blob), name="figure-job", daemon=True)
+    writer.start()
     proc.submitted = True  # type: ignore[attr-defined]
     return True
+
+
+def _write_job(proc: subprocess.Popen, blob: bytes) -> None:
+    with contextlib.suppress(OSError, ValueError):  # it ended (its answer says so) or was discarded
+        proc.stdin.write(_HEADER.pack(len(blob)) + blob)
+        proc.stdin.close()
 
 
 def collect() -> list[Path] | None:

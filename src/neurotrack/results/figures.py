@@ -5,9 +5,10 @@ figures a run has, ``draw`` draws one and ``draw_all`` saves them.
 Nothing here imports JAX or the plants, so the figures can be drawn in a process of their own
 (``neurotrack.results.figure_worker``) that imports matplotlib while the command line imports JAX and runs.
 
-Where a figure's time goes (`docs/benchmarks.md`, "A warm run with its figures"): matplotlib's Python for the
-ticks, their labels and the layout, ≈ 0.1–0.25 s a figure, not the lines (drawing 6000 points of a line takes
-≈ 1 ms, as Agg already simplifies a path to what its pixels show), so nothing here thins the data.
+Where a figure's time goes (``docs/benchmarks.md``, "A warm run with its figures"): matplotlib's Python for the
+ticks, their labels and the layout, ≈ 0.15 s a figure, not the lines: the five figures of a 60 s run drew 3–5 %
+faster with 20 times fewer points (Agg already simplifies a path to what its pixels show), so nothing here thins
+the data, and the PNGs are those drawn before, byte for byte.
 """
 
 from __future__ import annotations
