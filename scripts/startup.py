@@ -323,7 +323,10 @@ def measure_figures(name: str, repeat: int, cold: int, before: str | None) -> li
         lines.append(f"| {k} | {'' if a is None else f'{a:.3f}'} | {'' if b is None else f'{b:.3f}'} |")
     lines.append(f"| **whole process** | **{phases_on['process']:.3f}** | **{phases_off['process']:.3f}** |")
     w = phases_on.get("worker") or {}
-    if w:
+    if not w:
+        lines += ["", "That process drew its figures itself: its figure process was not ready when the run was done "
+                  "(no idle core)."]
+    else:
         draws = " + ".join(f"{x:.3f}" for x in w.get("draw_s", []))
         lines += ["", f"The figure process (its own clock, from its start): importing matplotlib and drawing a first "
                   f"small figure {w.get('warm_up_s', 0):.3f} s, then idle until the run's data came "

@@ -35,6 +35,7 @@ def worker():
     if figure_worker._cores() < 2:
         pytest.skip("one core: the command line starts no figure process")
     assert figure_worker.prestart(["run", "x", "--out", "d"])
+    assert figure_worker.ready(timeout=120)                            # warmed up (the run would be done by now)
     yield figure_worker._worker
     figure_worker.discard()
 
@@ -85,7 +86,7 @@ def test_a_failed_figure_process_is_drawn_here(arm_result, worker, tmp_path, mon
     assert figure_worker.render(bad, tmp_path) is None                  # its error: nothing to rely on
     assert worker.poll() is not None
     # through plot_result: the process fails (it cannot write), the figures are drawn here and all listed
-    assert figure_worker.prestart(["run", "x", "--out", "d"])
+    assert figure_worker.prestart(["run", "x", "--out", "d"]) and figure_worker.ready(timeout=120)
     gone = tmp_path / "gone"
     made = []
     real_submit = figure_worker.submit
@@ -108,6 +109,16 @@ def test_nothing_is_written_after_giving_up(arm_result, worker, tmp_path):
     before = sorted(p.name for p in tmp_path.iterdir())
     time.sleep(1.5)                                                     # its fork ended too: nothing more comes
     assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_a_figure_process_not_yet_ready_is_left_and_the_figures_drawn_here(arm_result, tmp_path):
+    if figure_worker._cores() < 2:
+        pytest.skip("one core: the command line starts no figure process")
+    assert figure_worker.prestart(["run", "x", "--out", "d"])
+    proc = figure_worker._worker
+    paths = plot_result(arm_result, tmp_path)                          # at once: it is still importing matplotlib
+    assert proc.poll() is not None and figure_worker._worker is None
+    assert [p.name for p in paths] == ["errors.png", "inputs.png", "weights.png", "lyapunov.png", "phase.png"]
 
 
 def test_an_unused_figure_process_ends_with_its_input(worker):

@@ -4,25 +4,27 @@ A warm ``neurotrack run NAME --out DIR`` spends ≈ 1.2 s importing JAX and neur
 same process its figures cost about as much again (importing matplotlib ≈ 0.4 s, then ≈ 0.15 s a figure, all of
 it matplotlib's Python: ticks, text, layout). So ``neurotrack.cli.entry`` calls ``prestart`` first, when its
 arguments are those of a run that saves figures and there are two cores or more: a process starts (``python``
-on this process's ``sys.path``), imports matplotlib and draws a small figure (fonts, the mathtext parser), on
-another core, while this one imports JAX and runs. ``plotting.start_figures`` then ``submit``s the figures' data
-(``figures.FigureData``: arrays and labels, nothing of JAX) and the run's files are written meanwhile; the process
-forks once, the two draw their shares (``figures.weight``) at once, and it answers when every file is written
-and closed. ``collect`` returns those paths, or None when there was no such process or it failed in any way,
-and the caller then draws them itself (an error is raised where it happens, with its traceback).
+on this process's ``sys.path``, at a lower priority, ``NICE``), imports matplotlib and draws a small figure
+(fonts, the mathtext parser) on an idle core while this one imports JAX and runs, then says it is ready.
+``plotting.start_figures`` then ``submit``s the figures' data (``figures.FigureData``: arrays and labels, nothing
+of JAX) and the run's files are written meanwhile; the process forks once, the two draw their shares
+(``figures.weight``) at once, and it answers when every file is written and closed. ``collect`` returns those
+paths, or None when there was no such process or it failed in any way, and the caller then draws them itself (an
+error is raised where it happens, with its traceback). A process not yet ready when the run is done had no idle
+core (a loaded machine): it is ended and the figures are drawn in the command's process, which is then quicker.
 
 It ignores Ctrl-C (its parent's to handle) and ends at the end of its input: a parent that ends, or is killed,
 without handing it a job ends it too. A parent that gives up (an error, Ctrl-C) ends it and its fork with
 ``discard`` before the output directory is removed, so nothing is written there afterwards.
 ``NEUROTRACK_NO_FIGURE_WORKER=1`` turns it off (the figures are drawn in the command's process).
 """
-
 from __future__ import annotations
 
 import atexit
 import contextlib
 import os
 import pickle
+import select
 import signal
 import struct
 import subprocess
@@ -35,6 +37,8 @@ from pathlib import Path
 from typing import IO, Any
 
 OFF_ENV = "NEUROTRACK_NO_FIGURE_WORKER"
+READY = b"R"      # what the figure process writes once warmed up
+NICE = 10         # below the command's priority: where no core is idle it takes little from the run
 _HEADER = struct.Struct("<Q")
 
 _worker: subprocess.Popen | None = None
@@ -52,7 +56,8 @@ def prestart(argv: list[str]) -> bool:
     """Start the figure process when ``argv`` saves figures, this process may run on two cores or more and
     ``NEUROTRACK_NO_FIGURE_WORKER`` is not set; whether one was started."""
     global _worker
-    if _worker is not None or os.environ.get(OFF_ENV) or not wants_figures(argv) or _cores() < 2:
+    if (_worker is not None or os.environ.get(OFF_ENV) or not wants_figures(argv) or _cores() < 2
+            or os.name != "posix"):
         return False  # (on one core a second process only takes turns with this one)
     env = {**os.environ, "MPLBACKEND": os.environ.get("MPLBACKEND", "Agg")}
     # one thread: it forks, and draws nothing multithreaded
@@ -60,11 +65,17 @@ def prestart(argv: list[str]) -> bool:
     code = f"import sys; sys.path[:] = {sys.path!r}; from neurotrack.results.figure_worker import main; main()"
     try:
         _worker = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                   stderr=subprocess.DEVNULL, env=env, close_fds=True)
+                                   stderr=subprocess.DEVNULL, env=env, close_fds=True, preexec_fn=_lower_priority)
     except OSError:
         return False
     atexit.register(discard)
     return True
+
+
+def _lower_priority() -> None:
+    """In the figure process before it starts Python (this process has no other thread yet: before JAX)."""
+    with contextlib.suppress(OSError):
+        os.nice(NICE)
 
 
 def discard() -> None:
@@ -91,6 +102,9 @@ def submit(data: Any, out: Path) -> bool:
     proc = _worker
     if proc is None or getattr(proc, "submitted", False):
         return False
+    if not ready():  # it had no idle core to warm up on: drawing here is quicker than waiting for it
+        discard()
+        return False
     try:
         blob = pickle.dumps((data, str(out)), protocol=pickle.HIGHEST_PROTOCOL)
     except (pickle.PickleError, TypeError, AttributeError):
@@ -101,6 +115,22 @@ def submit(data: Any, out: Path) -> bool:
     writer = threading.Thread(target=_write_job, args=(proc, blob), name="figure-job", daemon=True)
     writer.start()
     proc.submitted = True  # type: ignore[attr-defined]
+    return True
+
+
+def ready(timeout: float = 0.0) -> bool:
+    """Whether the figure process has warmed up (it wrote ``READY``), waiting for it at most ``timeout`` s."""
+    proc = _worker
+    if proc is None:
+        return False
+    if getattr(proc, "warm", False):
+        return True
+    try:
+        if not select.select([proc.stdout], [], [], timeout)[0] or proc.stdout.read(len(READY)) != READY:
+            return False
+    except (OSError, ValueError):
+        return False
+    proc.warm = True  # type: ignore[attr-defined]
     return True
 
 
@@ -288,6 +318,8 @@ def main() -> None:
     with contextlib.suppress(Exception):  # the job then fails the same way, and says so
         _warm_up()
     ready = time.perf_counter()
+    stdout.write(READY)
+    stdout.flush()
     job = _receive(stdin)
     if job is None:  # the parent ended without a job
         os._exit(0)
