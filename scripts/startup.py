@@ -15,10 +15,11 @@ compile time of ``N`` perturbed runs of ``--batch-scenario`` as one batch (no ca
 runs it: each variant a fresh process, in turn (the machine's drift hits them all), ``--repeat`` times, on a
 cache the variant's own untimed first process filled (the store's key covers neurotrack's code, so each source
 tree has its entries): ``--no-plots``; ``--out`` (the figures drawn by the figure process,
-``neurotrack.results.figure_worker``); ``--out`` with ``NEUROTRACK_NO_FIGURE_WORKER=1`` (drawn in the command's
-process); and, with ``--before SRC``, ``--out`` with another tree's package (the code before a change). Then the
-cold first process of each (a new, empty cache; ``--cold`` of them), and where one warm process with ``--out``
-spends its time, with the figure process and without (the Python equivalent of the command, instrumented).
+``neurotrack.results.figure_worker``, where a core is idle); the same with ``NEUROTRACK_FIGURE_WORKER=1`` (the
+figure process whatever the load) and ``=0`` (drawn in the command's process); and, with ``--before SRC``,
+``--out`` with another tree's package (the code before a change). Then the cold first process of each (a new,
+empty cache; ``--cold`` of them), and where one warm process with ``--out`` spends its time, with the figure
+process and without (the Python equivalent of the command, instrumented).
 
     python scripts/startup.py [--scenarios NAME ...] [--warm 2] [--phases] [--batch 100 1000] [--out runs/startup.md]
     python scripts/startup.py --figures [--scenarios wmr-mlp-computed-torque] [--repeat 7] [--cold 2] \
@@ -32,6 +33,7 @@ import json
 import os
 import platform
 import re
+import resource
 import shutil
 import statistics
 import subprocess
@@ -182,7 +184,8 @@ os._exit(0)
 """
 
 VARIANTS = {"--no-plots": (["--no-plots"], {}), "--out": ([], {}),
-            "--out, figures in-process": ([], {"NEUROTRACK_NO_FIGURE_WORKER": "1"})}
+            "--out, figure process whatever the load": ([], {"NEUROTRACK_FIGURE_WORKER": "1"}),
+            "--out, figures in-process": ([], {"NEUROTRACK_FIGURE_WORKER": "0"})}
 
 
 def _env(cache: Path | None, store: bool = True) -> dict[str, str]:
@@ -233,25 +236,28 @@ def batch_compile(name: str, n: int, t_final: float | None = None) -> dict[str, 
     return json.loads(done.stdout.strip().splitlines()[-1])
 
 
-def run_out(name: str, cache: Path, args: list[str], extra: dict[str, str], src: str | None = None) -> float:
-    """One ``neurotrack run NAME --out DIR ARGS`` process (``src``: another tree's package): its wall time, after
-    checking that it wrote every file a run writes (and, with figures, at least one PNG)."""
+def run_out(name: str, cache: Path, args: list[str], extra: dict[str, str], src: str | None = None
+            ) -> tuple[float, float]:
+    """One ``neurotrack run NAME --out DIR ARGS`` process (``src``: another tree's package): its wall time and the
+    CPU time (user + system) of it and the processes it waited for (its figure process), after checking that it
+    wrote every file a run writes (and, with figures, at least one PNG)."""
     out = Path(tempfile.mkdtemp(prefix="neurotrack-figures-")) / "run"
     env = {**_env(cache), **extra}
     if src is not None:
         env["PYTHONPATH"] = str(Path(src).resolve())
     try:
-        t0 = time.perf_counter()
+        r0, t0 = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
         done = subprocess.run([sys.executable, "-m", "neurotrack.cli", "run", name, "--out", str(out), *args],
                               capture_output=True, text=True, env=env)
-        wall = time.perf_counter() - t0
+        wall, r1 = time.perf_counter() - t0, resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
         if done.returncode not in (0, 3):
             raise RuntimeError(f"{name}: exit {done.returncode}\n{done.stdout[-2000:]}\n{done.stderr[-2000:]}")
         files = {p.name for p in out.iterdir()}
         if not {"metrics.json", "timeseries.csv"} <= files or (
                 "--no-plots" not in args and not any(f.endswith(".png") for f in files)):
             raise RuntimeError(f"{name}: {out} holds only {sorted(files)}")
-        return wall
+        return wall, cpu
     finally:
         shutil.rmtree(out.parent, ignore_errors=True)
 
@@ -260,7 +266,7 @@ def figure_phases(name: str, cache: Path, worker: bool) -> dict:
     """Where one warm process with ``--out`` spends its time (``FIGURE_PHASES``), ``worker``: with the figure
     process; "start + exit" is the process's wall time less what the script measured inside."""
     out = Path(tempfile.mkdtemp(prefix="neurotrack-figures-")) / "run"
-    env = {**_env(cache), **({} if worker else {"NEUROTRACK_NO_FIGURE_WORKER": "1"})}
+    env = {**_env(cache), "NEUROTRACK_FIGURE_WORKER": "1" if worker else "0"}
     try:
         t0 = time.perf_counter()
         done = subprocess.run([sys.executable, "-c", FIGURE_PHASES, name, str(out), "1" if worker else "0"],
@@ -290,10 +296,13 @@ def measure_figures(name: str, repeat: int, cold: int, before: str | None) -> li
             for _ in range(2):
                 run_out(name, cache, args, extra, src)
         warm: dict[str, list[float]] = {k: [] for k in variants}
+        cpu: dict[str, list[float]] = {k: [] for k in variants}
         for _ in range(repeat):
             for k, (args, extra, src) in variants.items():
-                warm[k].append(run_out(name, cache, args, extra, src))
-                print(f"{name} warm {k}: {warm[k][-1]:.2f} s", file=sys.stderr, flush=True)
+                wall, used = run_out(name, cache, args, extra, src)
+                warm[k].append(wall)
+                cpu[k].append(used)
+                print(f"{name} warm {k}: {wall:.2f} s, cpu {used:.2f} s", file=sys.stderr, flush=True)
         phases_on = [figure_phases(name, cache, True) for _ in range(2)][-1]
         phases_off = [figure_phases(name, cache, False) for _ in range(2)][-1]
     finally:
@@ -303,17 +312,19 @@ def measure_figures(name: str, repeat: int, cold: int, before: str | None) -> li
         for k, (args, extra, src) in variants.items():
             fresh = Path(tempfile.mkdtemp(prefix="neurotrack-startup-"))
             try:
-                colds[k].append(run_out(name, fresh, args, extra, src))
+                colds[k].append(run_out(name, fresh, args, extra, src)[0])
             finally:
                 shutil.rmtree(fresh, ignore_errors=True)
             print(f"{name} cold {k}: {colds[k][-1]:.2f} s", file=sys.stderr, flush=True)
     base = statistics.median(warm["--no-plots"])
     lines += [f"Whole process, wall s: warm ({repeat} processes of each, in turn), cold ({cold}: a new, empty cache "
-              "each)", "", "| variant | warm median | warm min | warm median − `--no-plots`'s | cold median | "
-              "cold min |", "|---|---:|---:|---:|---:|---:|"]
+              "each); CPU s: user + system of the process and of the figure process it waited for (warm, median)",
+              "", "| variant | warm median | warm min | warm median − `--no-plots`'s | warm CPU | cold median | "
+              "cold min |", "|---|---:|---:|---:|---:|---:|---:|"]
     for k in variants:
         cold_cells = _stats(colds[k]) if colds[k] else "– | –"
-        lines.append(f"| {k} | {_stats(warm[k])} | {statistics.median(warm[k]) - base:+.2f} | {cold_cells} |")
+        lines.append(f"| {k} | {_stats(warm[k])} | {statistics.median(warm[k]) - base:+.2f} | "
+                     f"{statistics.median(cpu[k]):.2f} | {cold_cells} |")
     lines += ["", "One warm process with `--out`, its phases (s; with the figure process, and with the figures drawn "
               "in the command's process):", "", "| phase | figure process | in-process |", "|---|---:|---:|"]
     skip = {"worker", "total", "process"}

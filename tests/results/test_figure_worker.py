@@ -29,6 +29,12 @@ def arm_result() -> Result:
     return run_scenario("arm-mlp-lewis", ["sim.t_final=0.5"])
 
 
+@pytest.fixture(autouse=True)
+def _whatever_the_load(monkeypatch):
+    """The figure process starts in these tests whether or not a core of the shared machine is idle."""
+    monkeypatch.setenv(figure_worker.ENV, "1")
+
+
 @pytest.fixture
 def worker():
     """A figure process as the command line starts one; ended after the test whatever happened."""
@@ -49,8 +55,12 @@ def test_only_a_run_that_saves_figures_starts_the_figure_process(argv, wanted):
     assert figure_worker.wants_figures(argv) is wanted
 
 
-def test_the_figure_process_is_off_with_its_switch(monkeypatch):
-    monkeypatch.setenv(figure_worker.OFF_ENV, "1")
+def test_the_figure_process_is_off_with_its_switch_and_without_an_idle_core(monkeypatch):
+    monkeypatch.setenv(figure_worker.ENV, "0")
+    monkeypatch.setattr(figure_worker, "idle_core", lambda: True)
+    assert not figure_worker.prestart(["run", "x", "--out", "d"])
+    monkeypatch.delenv(figure_worker.ENV)
+    monkeypatch.setattr(figure_worker, "idle_core", lambda: False)    # a loaded machine: drawn in the command
     assert not figure_worker.prestart(["run", "x", "--out", "d"])
     assert figure_worker._worker is None
 

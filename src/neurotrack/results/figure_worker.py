@@ -3,7 +3,7 @@
 A warm ``neurotrack run NAME --out DIR`` spends ≈ 1.2 s importing JAX and neurotrack and running; drawn in the
 same process its figures cost about as much again (importing matplotlib ≈ 0.4 s, then ≈ 0.15 s a figure, all of
 it matplotlib's Python: ticks, text, layout). So ``neurotrack.cli.entry`` calls ``prestart`` first, when its
-arguments are those of a run that saves figures and there are two cores or more: a process starts (``python``
+arguments are those of a run that saves figures and a core is idle: a process starts (``python``
 on this process's ``sys.path``, at a lower priority, ``NICE``), imports matplotlib and draws a small figure
 (fonts, the mathtext parser) on an idle core while this one imports JAX and runs, then says it is ready.
 ``plotting.start_figures`` then ``submit``s the figures' data (``figures.FigureData``: arrays and labels, nothing
@@ -16,7 +16,10 @@ core (a loaded machine): it is ended and the figures are drawn in the command's 
 It ignores Ctrl-C (its parent's to handle) and ends at the end of its input: a parent that ends, or is killed,
 without handing it a job ends it too. A parent that gives up (an error, Ctrl-C) ends it and its fork with
 ``discard`` before the output directory is removed, so nothing is written there afterwards.
-``NEUROTRACK_NO_FIGURE_WORKER=1`` turns it off (the figures are drawn in the command's process).
+It starts only where a core is idle when the command starts (``idle_core``): on a loaded machine the figures
+are drawn in the command's process, which is then quicker than two processes taking turns on the same cores.
+``NEUROTRACK_FIGURE_WORKER=0`` turns it off (the figures are drawn in the command's process), ``=1`` starts it
+whatever the load.
 """
 from __future__ import annotations
 
@@ -36,7 +39,7 @@ import warnings
 from pathlib import Path
 from typing import IO, Any
 
-OFF_ENV = "NEUROTRACK_NO_FIGURE_WORKER"
+ENV = "NEUROTRACK_FIGURE_WORKER"  # "0": never; "1": for every run that saves figures; unset: when a core is idle
 READY = b"R"      # what the figure process writes once warmed up
 NICE = 10         # below the command's priority: where no core is idle it takes little from the run
 _HEADER = struct.Struct("<Q")
@@ -53,29 +56,38 @@ def wants_figures(argv: list[str]) -> bool:
 
 
 def prestart(argv: list[str]) -> bool:
-    """Start the figure process when ``argv`` saves figures, this process may run on two cores or more and
-    ``NEUROTRACK_NO_FIGURE_WORKER`` is not set; whether one was started."""
+    """Start the figure process when ``argv`` saves figures, this process may run on two cores or more, and
+    one of them is idle now (``idle_core``; ``NEUROTRACK_FIGURE_WORKER=1``: whether or not, ``=0``: never); whether
+    one was started."""
     global _worker
-    if (_worker is not None or os.environ.get(OFF_ENV) or not wants_figures(argv) or _cores() < 2
-            or os.name != "posix"):
-        return False  # (on one core a second process only takes turns with this one)
+    choice = os.environ.get(ENV, "")
+    if (_worker is not None or choice == "0" or not wants_figures(argv) or _cores() < 2 or os.name != "posix"
+            or (choice != "1" and not idle_core())):
+        return False  # (without a core of its own a second process only takes turns with this one)
     env = {**os.environ, "MPLBACKEND": os.environ.get("MPLBACKEND", "Agg")}
     # one thread: it forks, and draws nothing multithreaded
     env.update({k: "1" for k in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")})
-    code = f"import sys; sys.path[:] = {sys.path!r}; from neurotrack.results.figure_worker import main; main()"
+    code = (f"import os, sys; os.nice({NICE}); sys.path[:] = {sys.path!r}; "
+            "from neurotrack.results.figure_worker import main; main()")
     try:
         _worker = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                   stderr=subprocess.DEVNULL, env=env, close_fds=True, preexec_fn=_lower_priority)
+                                   stderr=subprocess.DEVNULL, env=env, close_fds=True)
     except OSError:
         return False
     atexit.register(discard)
     return True
 
 
-def _lower_priority() -> None:
-    """In the figure process before it starts Python (this process has no other thread yet: before JAX)."""
-    with contextlib.suppress(OSError):
-        os.nice(NICE)
+def idle_core() -> bool:
+    """Whether a core is idle now, besides this process's: fewer tasks are running than there are cores
+    (Linux's count of runnable tasks, ``/proc/loadavg``, this process among them; elsewhere the load average
+    of the last minute)."""
+    try:
+        with open("/proc/loadavg") as f:
+            running = int(f.read().split()[3].split("/")[0])
+    except (OSError, ValueError, IndexError):
+        return os.getloadavg()[0] < _cores() - 1
+    return running < _cores()
 
 
 def discard() -> None:
