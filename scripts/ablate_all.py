@@ -94,6 +94,17 @@ def timed(label: str, fn, *args, **kwargs):
     return out
 
 
+def effort(r) -> tuple[float, float]:
+    """What a run's error cost: its largest input |u| (max over the inputs of max_abs) and its RMS effort
+    sqrt(Σ INPUT.rms²), the figures the main tables (``markdown_tables``) give beside every error."""
+    m = r.metrics()["effort"]
+    return max(v["max_abs"] for v in m.values()), float(np.sqrt(sum(v["rms"] ** 2 for v in m.values())))
+
+
+def effort_text(r) -> str:
+    return "{:.3g}, {:.3g}".format(*effort(r))
+
+
 def contribution_line(study) -> str:
     return "Network contribution (learning-off / full): " + ", ".join(
         f"{lv} **{r:.3g}×**" for lv, r in study.contribution().items()) + "."
@@ -167,11 +178,13 @@ def delta_table(img: Path) -> str:
                                             *([g] if g else [])]) for d, a, g in cells]
     res = timed("δ table", run_batch, scs)
     err = {c: position_rms_steady(r.metrics()) for c, r in zip(cells, res, strict=True)}
+    cost = {c: effort_text(r) for c, r in zip(cells, res, strict=True)}
     contrib = {(d, a): err[(d, a, "controller.gains.Gamma_w=0.0")] / err[(d, a, None)] for d in deltas for a in amps}
-    head = "| δ (N m) | " + " | ".join(f"d × {a:g}: full (mm) | d × {a:g}: contribution" for a in amps) + " |\n"
-    head += "| ---: |" + " ---: | ---: |" * len(amps) + "\n"
-    rows = "".join(f"| {d:g} | " + " | ".join(f"{1e3 * err[(d, a, None)]:.3g} | {contrib[(d, a)]:.3g}" for a in amps)
-                   + " |\n" for d in deltas)
+    head = "| δ (N m) | " + " | ".join(f"d × {a:g}: full (mm) | peak, RMS effort (N m) | contribution"
+                                      for a in amps) + " |\n"
+    head += "| ---: |" + " ---: | ---: | ---: |" * len(amps) + "\n"
+    rows = "".join(f"| {d:g} | " + " | ".join(f"{1e3 * err[(d, a, None)]:.3g} | {cost[(d, a, None)]} | "
+                                              f"{contrib[(d, a)]:.3g}" for a in amps) + " |\n" for d in deltas)
     text = head + rows
     print(text)
     fig = Figure(figsize=(6.4, 3.6), layout="constrained")
@@ -194,7 +207,8 @@ def delta_table(img: Path) -> str:
                          for a, d in first.items())
     where = f"below 2× from δ = {below(2.0)} and below 1.1× from δ = {below(1.1)}"
     return ("## wmr-torque-rbf: the robust gain δ decides whether the RBF matters\n\n"
-            "Steady position RMS of the full law, and the network contribution (Γ_w = 0 / full), against δ "
+            "Steady position RMS of the full law, what it cost (the largest torque |τ| and the RMS effort "
+            "sqrt(Σ τ_rms²)), and the network contribution (Γ_w = 0 / full), against δ "
             f"({len(deltas) - 1} values from 0.1 to 10 N m, log-spaced, and 0) and the disturbance's size (the paper's "
             f"d(t) × 1, 2, 4), every other setting the scenario's (one vmapped batch of {len(cells)} runs; "
             f"the curve: `{path.parent.name}/{path.name}`):\n\n"
@@ -215,8 +229,9 @@ def wheels_table() -> str:
     scs = [load_scenario("mecanum-tlnac-wheels", [f"controller.gains.Kv={kv}", f"controller.gains.Kp={kp}",
                                                   f"controller.gains.Gamma_W={g}"]) for (kv, kp), g in cells]
     res = timed("Γ_W table", run_batch, scs)
-    lines = ["| K_v, K_p | Γ_W | position RMS, t ≥ 26.7 s (cm) | wheel speed std, t ≥ 10 s (rad/s) | "
-             "firmware on the log's speeds: PWM RMS vs the log (counts) |\n| --- | ---: | ---: | --- | --- |\n"]
+    lines = ["| K_v, K_p | Γ_W | position RMS, t ≥ 26.7 s (cm) | peak, RMS effort (V) | wheel speed std, t ≥ 10 s "
+             "(rad/s) | firmware on the log's speeds: PWM RMS vs the log (counts) |\n"
+             "| --- | ---: | ---: | ---: | --- | --- |\n"]
     for ((kv, kp), g), sc, r in zip(cells, scs, res, strict=True):
         st = r.t >= 10.0
         std = ", ".join(f"{r[f'w{i}'][st].std():.2f}" for i in range(1, 5))
@@ -224,7 +239,8 @@ def wheels_table() -> str:
         if kv == 25.0:
             pwm = replay_controller(sc.loop, log)
             rep = ", ".join(f"{x:.0f}" for x in np.sqrt(np.mean((pwm - log.pwm) ** 2, axis=0)))
-        lines.append(f"| {kv:g}, {kp:g} | {g:g} | {100 * position_rms_steady(r.metrics()):.3g} | {std} | {rep} |\n")
+        lines.append(f"| {kv:g}, {kp:g} | {g:g} | {100 * position_rms_steady(r.metrics()):.3g} | {effort_text(r)} | "
+                     f"{std} | {rep} |\n")
     log_std = ", ".join(f"{x:.2f}" for x in log.speeds[100:].std(axis=0))
     text = "".join(lines)
     print(text)
@@ -254,7 +270,8 @@ def wheels_table() -> str:
             f"`--set {' --set '.join(FIGURE_EIGHT)}`: a 1 m lemniscate in 30 s at a fixed heading, 60 s, desired "
             "wheel speeds sweeping −8.4 … 8.4 rad/s; the PWM allowed to go negative, which the firmware's 0…254 "
             "cannot), steady position RMS (mm) and wheel-speed error RMS (rad/s, the mean over the wheels, "
-            "t ≥ 10 s):\n\n" + f8_text + "\n" + f8_said + "\n")
+            "t ≥ 10 s); then the largest voltage |u| and the RMS effort sqrt(Σ u_rms²) (V):\n\n"
+            + f8_text + "\n" + f8_said + "\n")
 
 
 FIGURE_EIGHT = ("reference.kind=lemniscate", "reference.a=1.0", "reference.period=30.0", "reference.heading=fixed",
@@ -272,14 +289,15 @@ def figure_eight_table() -> tuple[str, str]:
     res = timed("figure-eight", run_batch, [load_scenario("mecanum-tlnac-wheels", [*FIGURE_EIGHT, *gains[k],
                                                                                    f"controller.gains.Gamma_W={g}"])
                                             for k, g in cells])
-    pos, spd = {}, {}
+    pos, spd, cost = {}, {}, {}
     for c, r in zip(cells, res, strict=True):
+        cost[c] = effort_text(r)
         st = r.t >= 10.0
         e = np.stack([r[f"w{i}"] - r[f"wd{i}"] for i in range(1, 5)], axis=1)[st]
         pos[c], spd[c] = 1e3 * position_rms_steady(r.metrics()), float(np.sqrt(np.mean(e**2)))
     head = ("| K_v, K_p | " + " | ".join(f"Γ_W = {g:g}" for g in Gs) + " |\n| --- |" + " ---: |" * len(Gs) + "\n")
-    rows = "".join(f"| {k} | " + " | ".join(f"{pos[(k, g)]:.3g} mm, {spd[(k, g)]:.2g}" for g in Gs) + " |\n"
-                   for k in gains)
+    rows = "".join(f"| {k} | " + " | ".join(f"{pos[(k, g)]:.3g} mm, {spd[(k, g)]:.2g}; {cost[(k, g)]} V" for g in Gs)
+                   + " |\n" for k in gains)
     best = {k: max(pos[(k, 0.0)] / pos[(k, g)] for g in Gs if g > 0) for k in gains}
     said = ("The network's best contribution (error with Γ_W = 0 / the best Γ_W > 0) is "
             + ", ".join(f"{b:.3g}× ({k})" for k, b in best.items())
@@ -308,16 +326,15 @@ def pendulum_section() -> str:
     res = timed("pendulum levels", run_batch, scs)
     q = {c: tuple(r.metrics()["tracking"][n]["rms_steady"] for n in ("q1", "q2")) for c, r in zip(cells, res,
                                                                                                     strict=True)}
-    peak = {lv: max(float(np.abs(r[f"tau{i}"]).max()) for i in (1, 2))
-            for (lv, ab), r in zip(cells, res, strict=True) if ab == "full"}
-    lines = ["| truth | full: q1, q2 (mrad) | peak torque (N m) | learning-off / full | model-state-off / full | "
-             "model-state-off, learning-off / full |\n| --- | --- | ---: | --- | --- | --- |\n"]
+    cost = {lv: effort_text(r) for (lv, ab), r in zip(cells, res, strict=True) if ab == "full"}
+    lines = ["| truth | full: q1, q2 (mrad) | full: peak, RMS effort (N m) | learning-off / full | model-state-off / "
+             "full | model-state-off, learning-off / full |\n| --- | --- | ---: | --- | --- | --- |\n"]
     for lv in PENDULUM_LEVELS:
         f = q[(lv, "full")]
 
         def ratio(ab: str, f: tuple = f, lv: str = lv) -> str:
             return ", ".join(f"{a / b:.3g}" for a, b in zip(q[(lv, ab)], f, strict=True))
-        lines.append(f"| {lv} | {1e3 * f[0]:.3g}, {1e3 * f[1]:.3g} | {peak[lv]:.3g} | {ratio('learning-off')} | "
+        lines.append(f"| {lv} | {1e3 * f[0]:.3g}, {1e3 * f[1]:.3g} | {cost[lv]} | {ratio('learning-off')} | "
                      f"{ratio('model-state-off')} | {ratio('model-state-off, learning-off')} |\n")
     text = "".join(lines)
     print(text)
@@ -480,8 +497,8 @@ def leakage_table() -> str:
                  "controller.leakage.bound_hidden=20", "controller.leakage.rate=inf"],
              "projection, ‖Ŵ‖ ≤ 20, ‖V̂‖ ≤ 20": ["controller.leakage.mode=projection", "controller.leakage.bound=20",
                                                   "controller.leakage.bound_hidden=20"]}
-    lines = ["| leakage | ‖Ŵ‖ at 30, 120, 300, 600 s | ‖V̂‖ at 30, 120, 300, 600 s | x, y RMS over 400-600 s (mm) |\n"
-             "| --- | --- | --- | --- |\n"]
+    lines = ["| leakage | ‖Ŵ‖ at 30, 120, 300, 600 s | ‖V̂‖ at 30, 120, 300, 600 s | x, y RMS over 400-600 s (mm) | "
+             "peak, RMS effort (V) |\n| --- | --- | --- | --- | ---: |\n"]
     for label, sets in modes.items():
         r = timed(label, run_scenario, "mecanum-tlnac", ["sim.t_final=600", "sim.record_dt=1.0", *sets])
         idx = [int(np.searchsorted(r.t, s)) for s in (30.0, 120.0, 300.0, 600.0)]
@@ -489,7 +506,7 @@ def leakage_table() -> str:
         V = ", ".join(f"{r['norm_V'][i]:.3g}" for i in idx)
         tr = r.metrics()["tracking"]
         lines.append(f"| {label} | {W} | {V} | {1e3 * tr['x']['rms_steady']:.3g}, "
-                     f"{1e3 * tr['y']['rms_steady']:.3g} |\n")
+                     f"{1e3 * tr['y']['rms_steady']:.3g} | {effort_text(r)} |\n")
     text = "".join(lines)
     print(text)
     return ("## Bounded weights over long runs (mecanum-tlnac, 600 s)\n\n"

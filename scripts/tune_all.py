@@ -53,25 +53,33 @@ def tune_one(name: str, args: argparse.Namespace) -> Path:
 
 
 def full_length(name: str, out: Path) -> dict[str, float]:
-    """Tuned and shipped gains once, nominal, at the scenario's own t_final: the objective's score of each, their
-    effort sqrt(Σ INPUT.rms²) and their largest input |u|."""
+    """Tuned and shipped gains once, nominal, at the scenario's own t_final: the objective's score of each (the
+    error with its price on effort), the error alone, their RMS effort sqrt(Σ INPUT.rms²) and their largest input
+    |u|, and the units of the error and the inputs."""
     import numpy as np
 
     import neurotrack as nt
-    from neurotrack.results.result_set import result_row
+    from neurotrack.plants.signals import common
+    from neurotrack.results.result_set import POSITION, result_row
     from neurotrack.scenarios.loader import read_set_file
     from neurotrack.workflows.tune.objective import Objective
 
     spec = json.loads((out / "tune.json").read_text())["spec"]
     base = nt.load_scenario(name)
     plant = base.loop.plant
-    objective = Objective.create(spec["objective"], spec["risk"], spec["effort_weight"], tuple(plant.tracked_names),
-                                 tuple(plant.input_names))
+    tracked, inputs = tuple(plant.tracked_names), tuple(plant.input_names)
+    objective = Objective.create(spec["objective"], spec["risk"], spec["effort_weight"], tracked, inputs,
+                                 spec.get("effort", "rms"))
+    error = Objective.create(spec["objective"], spec["risk"], 0.0, tracked, inputs)  # the metric alone
     tuned = nt.load_scenario(name, read_set_file(out / "best.toml"))
-    out_doc = {}
+    signals = plant.signals()
+    out_doc = {"error_unit": signals.unit(objective.signal if objective.signal != POSITION else "x"),
+               "effort_unit": common(signals.unit(u) for u in inputs)}
     for label, res in zip(("shipped", "tuned"), nt.run_batch([base, tuned]), strict=True):
         effort = res.metrics()["effort"]
-        out_doc[f"full_{label}"] = objective.score(result_row(label, res))
+        row = result_row(label, res)
+        out_doc[f"full_{label}"] = objective.score(row)
+        out_doc[f"error_{label}"] = error.score(row)
         out_doc[f"effort_{label}"] = float(np.sqrt(sum(v["rms"] ** 2 for v in effort.values())))
         out_doc[f"peak_{label}"] = float(max(v["max_abs"] for v in effort.values()))
     return out_doc
@@ -89,7 +97,8 @@ def summary(name: str, out: Path) -> dict:
            "tuned_holdout": held.loc["tuned", "holdout"] if "tuned" in held.index else math.nan,
            "tuned_diverged": int(held.loc["tuned", "holdout_diverged"]) if "tuned" in held.index else 0,
            "paper_holdout": held.loc["paper", "holdout"] if "paper" in held.index else math.nan,
-           "best": info["best"], **extra}
+           "best": info["best"], "effort": info["spec"].get("effort", "rms"),
+           "effort_weight": info["spec"]["effort_weight"], **extra}
     row["change"] = row["tuned_holdout"] / row["shipped_holdout"] - 1.0
     row["effort_ratio"] = extra["effort_tuned"] / extra["effort_shipped"] if extra else math.nan
     row["peak_ratio"] = extra["peak_tuned"] / extra["peak_shipped"] if extra else math.nan
@@ -103,27 +112,33 @@ def _g(x: float) -> str:
     return "–" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.3g}"
 
 
-def _effort(r: dict) -> str:
+def _pair(r: dict, key: str, unit: str) -> str:
+    """``shipped / tuned UNIT`` of one full-length figure (``error``, ``peak``, ``effort``)."""
     if math.isinf(r.get("full_tuned", 0.0)):
-        return "– (tuned diverged)"
-    return f"{_g(r['effort_ratio'])}×, {_g(r['peak_ratio'])}×"
+        return f"{_g(r.get(f'{key}_shipped', math.nan))} / – (tuned diverged)"
+    if f"{key}_shipped" not in r:
+        return "–"
+    return f"{_g(r[f'{key}_shipped'])} / {_g(r[f'{key}_tuned'])} {r.get(unit, '')}".rstrip()
 
 
 def markdown(rows: list[dict], args: argparse.Namespace) -> str:
     lines = [f"Tuned with `python scripts/tune_all.py --trials {args.trials} --batch {args.batch} --samples "
-             f"{args.samples} --seed {args.seed}` (TPE, pruning on; the held-out set: seed {args.seed + 1}).", "",
+             f"{args.samples} --seed {args.seed}` (TPE, pruning on; the held-out set: seed {args.seed + 1}). The "
+             "objective is the error plus its price on effort (`effort_weight` · `effort` of the `[tune]` table); the "
+             "last four figures are the nominal robot over the scenario's whole run, shipped / tuned: the objective, "
+             "the error alone, the largest input |u| and the RMS effort sqrt(Σ INPUT.rms²).", "",
              "| scenario | objective | horizon (s) | trials (pruned) | shipped: tuning / held-out | tuned: tuning / "
-             "held-out | change (held-out) | paper (held-out) | full length: shipped / tuned | effort, peak input "
-             "(tuned ÷ shipped) | tuned gains |",
-             "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
+             "held-out | change (held-out) | paper (held-out) | full length: objective | error | peak input | RMS "
+             "effort | tuned gains |",
+             "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | --- |"]
     for r in rows:
         gains = ", ".join(f"{k.rpartition('.')[2]} = {v:.3g}" for k, v in (r["best"] or {}).get("params", {}).items())
         mark = " **(clearly better)**" if r["clearly_better"] else ""
         lines.append(f"| {r['scenario']} | {r['objective']} | {r['horizon']:g} | {r['trials']} ({r['pruned']}) | "
                      f"{_g(r['shipped_tuning'])} / {_g(r['shipped_holdout'])} | {_g(r['tuned_tuning'])} / "
                      f"{_g(r['tuned_holdout'])} | {100 * r['change']:+.0f} %{mark} | {_g(r['paper_holdout'])} | "
-                     f"{_g(r.get('full_shipped', math.nan))} / {_g(r.get('full_tuned', math.nan))} | "
-                     f"{_effort(r)} | {gains} |")
+                     f"{_pair(r, 'full', '')} | {_pair(r, 'error', 'error_unit')} | "
+                     f"{_pair(r, 'peak', 'effort_unit')} | {_pair(r, 'effort', 'effort_unit')} | {gains} |")
     return "\n".join(lines) + "\n"
 
 
@@ -145,14 +160,19 @@ def write_variant(row: dict, args: argparse.Namespace) -> Path:
         text = _replace_value(text, key, value)
     text = re.sub(r'^name = ".*"$', f'name = "{name}-tuned"', text, count=1, flags=re.M)
     text = text.replace('description = """', 'description = """Gains tuned by neurotrack tune (docs/tuning.md) on ', 1)
+    eu, uu = row["error_unit"], row["effort_unit"]
+    priced = "peak |input|" if row["effort"] == "peak" else "RMS effort"
     note = (f'tuned = "The gains {", ".join(k.rpartition(".")[2] for k in row["best"]["params"])} were tuned by '
             f"scripts/tune_all.py (neurotrack tune {name} with its [tune] table: {row['objective']} over "
             f"{row['samples']} robust samples, {row['horizon']:g} s runs, {row['trials']} TPE trials, seed "
-            f"{args.seed}); on a held-out robust set (seed {args.seed + 1}) the objective is {row['tuned_holdout']:.3g}"
-            f" against the shipped gains' {row['shipped_holdout']:.3g}; on the nominal robot over the whole run "
-            f"{row['full_tuned']:.3g} against {row['full_shipped']:.3g}, with {row['effort_ratio']:.2f}× the "
-            f"shipped effort (sqrt Σ input RMS²) and {row['peak_ratio']:.2f}× its largest input. Everything else "
-            f"is {name}.\"")
+            f"{args.seed}) with a price on effort: effort_weight = {row['effort_weight']:g} on the {priced} "
+            f"(effort = {row['effort']}; issue 25). On a held-out robust set (seed {args.seed + 1}) the objective "
+            f"is {row['tuned_holdout']:.3g} against the shipped gains' {row['shipped_holdout']:.3g}; on the nominal "
+            f"robot over the whole run "
+            f"{row['full_tuned']:.3g} against {row['full_shipped']:.3g}: error {row['error_tuned']:.3g} against "
+            f"{row['error_shipped']:.3g} {eu}, largest input {row['peak_tuned']:.3g} against {row['peak_shipped']:.3g}"
+            f" {uu}, RMS effort (sqrt Σ input RMS²) {row['effort_tuned']:.3g} against {row['effort_shipped']:.3g} {uu}."
+            f" Everything else is {name}.\"")
     text = text.replace("[notes]\n", f"[notes]\n{note}\n", 1)
     path = ROOT / "src/neurotrack/scenarios" / f"{name}-tuned.toml"
     path.write_text(text)

@@ -1,6 +1,6 @@
 """``neurotrack tune``: tune a scenario's gains by an Optuna study or by gradient descent through the runs.
 
-    neurotrack tune NAME [--param KEY=SPACE ...] [--objective SIGNAL.METRIC] [--effort-weight W]
+    neurotrack tune NAME [--param KEY=SPACE ...] [--objective SIGNAL.METRIC] [--effort-weight W] [--effort rms|peak]
                     [--robust KEY=DIST ...] [--robust-samples N] [--risk mean|max|cvar90]
                     [--method optuna|grad] [--trials N] [--batch B] [--sampler tpe|cmaes|random]
                     [--no-prune] [--prune-factor 2]
@@ -37,7 +37,10 @@ def tune_cmd(
     objective: Annotated[str | None, typer.Option("--objective", help="SIGNAL.METRIC of metrics.json, e.g. "
                                                   "position.rms_steady (default: [tune] objective)")] = None,
     effort_weight: Annotated[float | None, typer.Option("--effort-weight",
-                                                        help="adds W·sqrt(Σ INPUT.rms²) to each run's score")] = None,
+                                                        help="adds W·effort to each run's score")] = None,
+    effort: Annotated[str | None, typer.Option("--effort", help="the effort --effort-weight prices: rms "
+                                               "(sqrt Σ INPUT.rms²) | peak (max INPUT.max_abs); default: [tune] "
+                                               "effort, else rms")] = None,
     robust: Annotated[list[str] | None, typer.Option("--robust", help=ROBUST_HELP)] = None,
     robust_samples: Annotated[int | None, typer.Option("--robust-samples",
                                                        help="perturbed plants per candidate")] = None,
@@ -88,7 +91,8 @@ def tune_cmd(
     spec = TuneSpec.create(name, _overrides(set_, set_file), params=param, robust=robust,
                            robust_samples=robust_samples, objective=objective, risk=risk, effort_weight=effort_weight,
                            seed=seed, method=method, sampler=sampler, prune=prune, prune_factor=prune_factor,
-                           holdout_seed=holdout_seed, grad_window=grad_window, lr=lr, clip=clip, grad_mode=grad_mode)
+                           holdout_seed=holdout_seed, grad_window=grad_window, lr=lr, clip=clip, grad_mode=grad_mode,
+                           effort=effort)
     out = out or default_out(spec)
     with _Progress(console, spec, trials) as on_told:
         outcome = tune(spec, out, trials=trials, batch=batch, storage=storage, study_name=study, scheduler=scheduler,

@@ -42,8 +42,11 @@ def test_the_jax_objective_is_the_metric(runner):
     theta = np.zeros(2)  # the shipped gains
     scores, _, out = evaluate(runner, theta)
     rows = r.evaluator.run([(0, r.setup.shipped_values(), i) for i in range(r.setup.samples)])
-    want = [row["position.rms_steady"] for row in rows]
+    # the table's price on the peak torque (0.3·max |u|) included: the JAX max is the metrics' max_abs
+    assert r.setup.objective.effort == "peak" and r.setup.objective.effort_weight == 0.3
+    want = [r.setup.objective.score(row) for row in rows]
     np.testing.assert_allclose(scores, want, rtol=1e-12)
+    assert np.all(np.asarray(want) > [row["position.rms_steady"] for row in rows])
     # rows from the gradient run's own records: the same metrics (another compiled program: to rounding)
     mine, theirs = pd.DataFrame(r._rows(theta, out)), pd.DataFrame(rows)
     assert list(mine.columns) == list(theirs.columns)
@@ -63,7 +66,8 @@ def test_gradient_matches_central_finite_differences(runner):
 
 
 def test_grad_method_lowers_the_objective(tmp_path):
-    outcome = tune(spec(grad_mode="forward"), tmp_path / "g", trials=5)  # forward: compiled by the tests above
+    # the error alone (no price on the peak torque, whose max is not smooth): Adam's steps descend monotonically
+    outcome = tune(spec(grad_mode="forward", effort_weight=0.0), tmp_path / "g", trials=5)
     trials = outcome.trials
     assert trials["accepted"].all() and np.isfinite(trials["value"]).all()
     v = trials["value"].to_numpy()
@@ -75,7 +79,8 @@ def test_grad_method_lowers_the_objective(tmp_path):
     assert math.isclose(held.loc["shipped", "tuning"], v[0], rel_tol=1e-12)  # iteration 0 is the shipped gains
     for f in ("best.toml", "trials.parquet", "history.png", "importance.png", "holdout.csv"):
         assert (outcome.out / f).exists()
-    more = tune(spec(grad_mode="forward"), tmp_path / "g", trials=7)  # resumes from the stored optimizer state
+    # resumes from the stored optimizer state
+    more = tune(spec(grad_mode="forward", effort_weight=0.0), tmp_path / "g", trials=7)
     assert more.summary["run"]["resumed_from"] == 5 and len(more.trials) == 7
     assert more.trials["value"].iloc[5] < v[-1]
 

@@ -80,6 +80,7 @@ def test_robust_specs_are_sweep_specs_with_their_own_name():
     ({"objective": "q1.rms_steady"}, "not a metric of this scenario"),
     ({"risk": "median"}, "--risk 'median': expected mean, max or cvarNN"),
     ({"effort_weight": -1.0}, "--effort-weight: must be a finite number ≥ 0"),
+    ({"effort": "max"}, "--effort 'max': expected rms or peak"),
     ({"method": "grad", "params": ["controller.network.seed=int(0,3)"]}, "continuous values only"),
     ({"method": "grad", "objective": "x.max_abs"}, "needs a smooth objective"),
     ({"sampler": "grid"}, "--sampler 'grid'"),
@@ -95,7 +96,10 @@ def test_defaults_come_from_the_tune_table_and_options_replace_them():
     s = setup()
     assert [p.column for p in s.params] == ["controller.gains.K4", "controller.gains.F", "controller.gains.G",
                                             "controller.gains.K3"]
-    assert s.samples == 16 and s.objective.describe() == "mean of position.rms_steady"
+    # the table prices the peak torque (issue 25): 0.3 m/(N m)
+    assert s.samples == 16 and s.objective.describe() == "mean of position.rms_steady + 0.3·peak effort"
+    assert (s.objective.effort, s.spec.effort, s.spec.effort_weight) == ("peak", "peak", 0.3)
+    assert setup(effort="rms", effort_weight=0.0).objective.describe() == "mean of position.rms_steady"
     assert s.shipped_values() == {"controller.gains.K4": 5.0, "controller.gains.F": 5.0, "controller.gains.G": 5.0,
                                   "controller.gains.K3": 5.0}
     s2 = setup(params=["controller.gains.K4=uniform(1,10)"], robust=[], robust_samples=8, risk="cvar90")
@@ -121,6 +125,31 @@ def test_a_diverged_run_scores_inf_never_nan():
     assert o.score(row) == pytest.approx(0.1 + 0.5 * 5.0)
     assert o.score({**row, "run.diverged": True}) == math.inf
     assert o.score({**row, "position.rms_steady": math.nan}) == math.inf
+
+
+def test_the_peak_effort_prices_the_largest_input_and_a_weight_of_0_is_the_metric_alone():
+    row = {"position.rms_steady": 0.1, "tau_r.rms": 3.0, "tau_l.rms": 4.0, "tau_r.max_abs": 7.0,
+           "tau_l.max_abs": 9.0, "run.diverged": False}
+
+    def score(weight, effort, **changed):
+        o = Objective.create("position.rms_steady", "mean", weight, ("x", "y", "theta"), ("tau_r", "tau_l"), effort)
+        return o.score({**row, **changed})
+
+    assert score(0.5, "peak") == pytest.approx(0.1 + 0.5 * 9.0)            # max over the inputs of max |u|
+    assert score(0.5, "peak", **{"tau_r.max_abs": 20.0}) == pytest.approx(0.1 + 0.5 * 20.0)  # grows with the peak
+    assert score(0.5, "peak", **{"tau_l.rms": 40.0}) == score(0.5, "peak")   # the RMS is not priced
+    assert score(0.5, "rms") == pytest.approx(0.1 + 0.5 * 5.0)              # the default: sqrt(Σ rms²)
+    for effort in ("rms", "peak"):                                          # no price: the metric, exactly
+        assert score(0.0, effort, **{"tau_r.max_abs": 1e9}) == 0.1
+    assert score(0.5, "peak", **{"run.diverged": True}) == math.inf
+
+
+def test_a_study_stored_before_the_effort_option_resumes_as_rms():
+    s = TuneSpec.create(NAME, SHORT, effort="rms", effort_weight=0.0)
+    old = s.compared()
+    del old["effort"]
+    assert s.differences(old) == []
+    assert TuneSpec.create(NAME, SHORT).differences(old) == ['effort: "rms" → "peak"', "effort_weight: 0.0 → 0.3"]
 
 
 def test_the_new_metrics_are_objectives_and_a_run_that_never_settles_scores_inf():

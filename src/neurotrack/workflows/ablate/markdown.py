@@ -1,4 +1,5 @@
-"""An ablation study as Markdown: the headline error per ablation and level, and the network contribution."""
+"""An ablation study as Markdown: the headline error per ablation and level with what it cost (the largest input
+|u| and the RMS effort), and the network contribution."""
 
 from __future__ import annotations
 
@@ -12,6 +13,13 @@ def _fmt(x: float) -> str:
     if isinstance(x, float) and math.isnan(x):
         return "–"
     return f"{x:.3g}"
+
+
+def effort_cell(c: dict[str, Any]) -> str:
+    """'; peak P, RMS R' after a cell's error (its summary's ``peak`` and ``effort``); '' when every run diverged."""
+    if not math.isfinite(c.get("peak", math.nan)):
+        return ""
+    return f"; peak {_fmt(c['peak'])}, RMS {_fmt(c['effort'])}"
 
 
 def row_role(study: Any, row: str) -> str:
@@ -36,7 +44,7 @@ def markdown_tables(study: Any) -> str:
             _fmt(c["mean"]) + (f" [{_fmt(c['min'])}, {_fmt(c['max'])}]" if several and math.isfinite(c["mean"])
                                else "") + (f" ({c['diverged']}/{c['n']} diverged)" if 0 < c["diverged"] < c["n"]
                                            else "")
-            for c in cells) + " |\n"
+            + effort_cell(c) for c in cells) + " |\n"
         if abl != "full":
             ratio += f"| {name} | " + " | ".join(_fmt(c["ratio"]) for c in cells) + " |\n"
     best = study.best_classical()
@@ -45,5 +53,7 @@ def markdown_tables(study: Any) -> str:
             f"{_fmt(best[lv]['ratio'])} ({best[lv]['law']})" for lv in levels) + " |\n"
     n = f"{study.plan.samples} samples per cell ({', '.join(study.plan.varies)})" if study.plan.samples else \
         "one run per cell"
-    return (f"`{study.metric}` (mean over the samples; [min, max]), {n}:\n\n{err}\n"
+    return (f"`{study.metric}` (mean over the samples; [min, max]), {n}; then the largest input |u| (peak) and the "
+            f"RMS effort sqrt(Σ INPUT.rms²) (RMS), in {study.effort_unit}, means over the runs that did not diverge:"
+            f"\n\n{err}\n"
             f"Error ratio to `full` (network contribution = the `learning-off` row):\n\n{ratio}")

@@ -9,7 +9,10 @@ scenario as an earlier one) has rows of its own, repeating that one's results.
 
 ``summary.csv``: per (ablation, level) the headline metric's ``mean``, ``min``, ``max`` over the samples,
 ``n``, ``diverged`` (how many diverged), and ``ratio`` = mean / mean of ``full`` at that level. A diverged
-run counts as +inf in the mean (its error over the truncated run would flatter it).
+run counts as +inf in the mean (its error over the truncated run would flatter it). Beside the error, what it
+cost: ``peak`` = the largest input |u| of a run (max over the inputs of ``INPUT.max_abs``) and ``effort`` = the
+RMS effort sqrt(Σ INPUT.rms²), each the mean over the cell's runs that did not diverge (NaN when all did), in
+the inputs' unit (``effort_unit``).
 
 The **network contribution** at a level is mean(learning-off) / mean(full): how many times larger the error is
 with the weights frozen at their initial values. With baselines (``plan.baselines``) the **best classical** law at
@@ -30,12 +33,13 @@ import numpy as np
 
 from neurotrack.infra.errors import ConfigError
 from neurotrack.metrics import EFFORT_KEYS, TRACKING_KEYS, lyapunov_metrics
+from neurotrack.plants.signals import common
 from neurotrack.results.result import Result
 from neurotrack.results.result_set import DIVERGED, POSITION, ResultSet
 from neurotrack.workflows.ablate.plan import AblationPlan
 
 LEARNING_OFF = "learning-off"
-SUMMARY_KEYS = ("ablation", "level", "n", "mean", "min", "max", "diverged", "ratio")
+SUMMARY_KEYS = ("ablation", "level", "n", "mean", "min", "max", "diverged", "ratio", "peak", "effort")
 
 
 def metric_columns(loop: Any) -> list[str]:
@@ -92,6 +96,7 @@ class Ablation(ResultSet):
     def summary(self) -> list[dict[str, Any]]:
         """One entry per (ablation, level), in the plan's order: see the module docstring."""
         rows = self.rows()
+        inputs = self.plan.cells[0].scenario.loop.plant.input_names
         out = []
         for level in self.plan.levels:
             full = None
@@ -103,8 +108,17 @@ class Ablation(ResultSet):
                          "diverged": int(sum(bool(r[DIVERGED]) for r in cell))}
                 full = entry["mean"] if abl == "full" else full
                 entry["ratio"] = _ratio(entry["mean"], full)
+                kept = [r for r in cell if not r[DIVERGED]]
+                entry["peak"] = _mean([max(float(r[f"{u}.max_abs"]) for u in inputs) for r in kept])
+                entry["effort"] = _mean([math.sqrt(sum(float(r[f"{u}.rms"]) ** 2 for u in inputs)) for r in kept])
                 out.append(entry)
         return out
+
+    @property
+    def effort_unit(self) -> str:
+        """The unit of ``peak`` and ``effort``: the plant's inputs' (``N m``, ``V``; ``mixed`` where they differ)."""
+        plant = self.plan.cells[0].scenario.loop.plant
+        return common(plant.signals().unit(u) for u in plant.input_names)
 
     def contribution(self) -> dict[str, float]:
         """mean(learning-off) / mean(full) per level (NaN where the controller declares no learning-off)."""
@@ -130,7 +144,7 @@ class Ablation(ResultSet):
                 "aliases": self.plan.aliases, "samples": self.plan.samples, "varies": list(self.plan.varies),
                 "baselines": list(self.plan.baselines), "oracles": list(self.plan.oracles),
                 "contribution": self.contribution(), "best_classical": self.best_classical(),
-                "summary": self.summary(), "programs": self.programs}
+                "summary": self.summary(), "effort_unit": self.effort_unit, "programs": self.programs}
 
     # -- files -----------------------------------------------------------------------------------------
     def save(self, out_dir: str | Path, plots: bool = True, csv_name: str | None = None) -> list[Path]:
@@ -172,3 +186,8 @@ def _ratio(a: float, b: float | None) -> float:
     if b == 0:
         return math.inf if a > 0 else math.nan
     return a / b
+
+
+def _mean(values: list[float]) -> float:
+    """The mean, NaN for none (every run of the cell diverged)."""
+    return float(np.mean(values)) if values else math.nan

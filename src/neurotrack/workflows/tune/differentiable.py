@@ -15,7 +15,8 @@ freeze, and output dict) with its two options for a gradient:
 
 ``smooth_score`` is a run's score as ``objective.Objective.score`` gives it from ``metrics.py`` — the
 trapezoid-rule RMS over the steady window (the records at t ≥ t_final·(1 − steady_fraction)) or over the
-whole run, ``position.rms_steady`` as hypot of the x and y ones, plus the weighted effort — but on the
+whole run, ``position.rms_steady`` as hypot of the x and y ones, plus the weighted effort (RMS, or the peak
+max |u|: not smooth, its gradient is the largest instant's, as the ``max`` risk's is the worst sample's) — but on the
 recorded arrays in JAX, so it can be differentiated; +inf when the run diverged. It equals the metric of
 the same run to rounding (``tests/workflows/tune/test_grad.py``).
 """
@@ -58,7 +59,11 @@ def smooth_score(records: dict[str, Array], diverged: Array, loop: ClosedLoop, o
         name = objective.signal if objective.signal in objective.inputs else f"e_{objective.signal}"
         weight = steady if objective.kind == "rms_steady" else whole
         value = jnp.sqrt(_mean_square(t, records[name] ** 2, weight))
-    if objective.effort_weight:
+    if objective.effort_weight and objective.effort == "peak":
+        # max |u| over the records, as metrics.py takes it: a subgradient (the argmax instant's), as the max risk's
+        peak = jnp.max(jnp.stack([jnp.max(jnp.abs(records[u])) for u in objective.inputs]))
+        value = value + objective.effort_weight * peak
+    elif objective.effort_weight:
         effort = sum(_mean_square(t, records[u] ** 2, whole) for u in objective.inputs)
         value = value + objective.effort_weight * jnp.sqrt(effort)
     return jnp.where(diverged | ~jnp.isfinite(value), jnp.inf, value)

@@ -47,7 +47,7 @@ class TuneSetup:
         base = plan.base
         plant = base.loop.plant
         objective = Objective.create(spec.objective, spec.risk, spec.effort_weight, tuple(plant.tracked_names),
-                                     tuple(plant.input_names))
+                                     tuple(plant.input_names), spec.effort)
         builder = RunBuilder(plan, params)
         for p in params:
             _check_param(builder, p)

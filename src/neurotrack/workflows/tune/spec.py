@@ -9,6 +9,7 @@ A scenario's ``[tune]`` table gives the defaults, so ``neurotrack tune NAME`` al
     robust_samples = 16
     risk = "mean"
     effort_weight = 0.0                                          # optional
+    effort = "rms"                                               # optional: what the weight prices, rms | peak
     grad_window = 10.0                                           # optional: truncated gradient windows, s
 
 A command-line option replaces the table's entry as a whole (``--param`` given once replaces every
@@ -26,14 +27,18 @@ from typing import Any
 
 from neurotrack.infra.errors import ConfigError
 from neurotrack.scenarios.loader import find_scenario
+from neurotrack.workflows.tune.objective import EFFORTS
 
 FORMAT = "neurotrack-tune/1"
-TABLE_KEYS = ("objective", "param", "robust", "robust_samples", "risk", "effort_weight", "grad_window")
+TABLE_KEYS = ("objective", "param", "robust", "robust_samples", "risk", "effort_weight", "effort",
+              "grad_window")
 METHODS = ("optuna", "grad")
 SAMPLERS = ("tpe", "cmaes", "random")
 MAX_SEED = 2**32
 # what may differ between the runs of one study (everything else must match to resume)
 NOT_COMPARED = ("holdout_seed", "lr", "clip", "grad_mode", "prune", "prune_factor")
+# fields a study stored before they existed had, in effect, these values
+OLDER = {"effort": "rms"}
 
 
 @dataclass(frozen=True)
@@ -56,6 +61,7 @@ class TuneSpec:
     lr: float = 0.1                    # Adam's step, in log-gain units (a 10 % change per step at most, about)
     clip: float = 1.0                  # global-norm clip of ∇ log J
     grad_mode: str = "auto"
+    effort: str = "rms"                # what effort_weight prices: rms (sqrt Σ INPUT.rms²) | peak (max INPUT.max_abs)
     base: dict[str, Any] = field(default_factory=dict, repr=False, compare=False)  # the scenario's raw document
     format: str = FORMAT
 
@@ -65,7 +71,7 @@ class TuneSpec:
                risk: str | None = None, effort_weight: float | None = None, seed: int = 0, method: str = "optuna",
                sampler: str = "tpe", prune: bool = True, holdout_seed: int | None = None,
                grad_window: float | None = None, lr: float = 0.1, clip: float = 1.0,
-               grad_mode: str = "auto", prune_factor: float = 2.0) -> TuneSpec:
+               grad_mode: str = "auto", prune_factor: float = 2.0, effort: str | None = None) -> TuneSpec:
         """A spec from command-line values, the scenario's ``[tune]`` table filling what is not given."""
         doc = find_scenario(scenario)
         doc.setdefault("name", Path(scenario).stem)
@@ -81,7 +87,10 @@ class TuneSpec:
                               "[tune] param list)")
         robust = list(robust) if robust is not None else _strings(table.get("robust", []), "tune.robust", scenario)
         samples = robust_samples if robust_samples is not None else table.get("robust_samples", 16 if robust else 1)
+        priced = effort if effort is not None else table.get("effort", "rms")
         effort = effort_weight if effort_weight is not None else table.get("effort_weight", 0.0)
+        if priced not in EFFORTS:
+            raise ConfigError(f"--effort {priced!r}: expected rms or peak")
         window = grad_window if grad_window is not None else table.get("grad_window")
         _check_number(samples, "--robust-samples", integer=True, low=1)
         _check_number(effort, "--effort-weight", low=0)
@@ -110,7 +119,7 @@ class TuneSpec:
                    method=method, sampler=sampler, prune=bool(prune), prune_factor=float(prune_factor),
                    holdout_seed=int(holdout),
                    grad_window=None if window is None else float(window), lr=float(lr), clip=float(clip),
-                   grad_mode=grad_mode, base=doc)
+                   grad_mode=grad_mode, effort=str(priced), base=doc)
 
     @property
     def name(self) -> str:
@@ -138,7 +147,7 @@ class TuneSpec:
         for k in sorted(set(mine) | set(stored)):
             if k in NOT_COMPARED or k in ("base", "base_sha256"):
                 continue
-            a, b = stored.get(k), mine.get(k)
+            a, b = stored.get(k, OLDER.get(k)), mine.get(k)
             if a != b:
                 out.append(f"{k}: {json.dumps(a)} → {json.dumps(b)}")
         return out
