@@ -12,9 +12,14 @@ gains each run once more, nominal, at the scenario's own full length (``full_*``
 the tuning horizon). The table between the ``tune-all`` markers of ``--doc`` is rewritten from the studies'
 ``tune.json`` and ``holdout.csv`` (``--report-only``: from what ``OUT`` holds, nothing run). ``--write-variants`` writes
 ``src/neurotrack/scenarios/NAME-tuned.toml`` (the scenario file with the tuned gains, renamed, and a
-``[notes] tuned`` entry saying where they came from) for every scenario whose tuned gains are *clearly better*:
-at least 20 % lower on the held-out set, not worse at full length, with at most 1.5× the shipped gains'
-effort there (sqrt Σ INPUT.rms²), and no held-out run diverged.
+``[notes] tuned`` entry saying where they came from and what they cost) for every scenario whose tuned gains are
+*clearly better*: at least 20 % lower on the held-out set, not worse at full length (the objective, and the error
+alone: a price on effort must not buy a variant that tracks worse than its base), with at most 1.5× the shipped
+gains' effort there (sqrt Σ INPUT.rms²), and no held-out run diverged.
+
+The objective is each ``[tune]`` table's: the error plus ``effort_weight`` times its ``effort`` (``rms`` or
+``peak``, ``workflows/tune/objective.py``); the table shows, beside every error at full length, the largest input
+|u| and the RMS effort, shipped and tuned, in the plant's units.
 """
 
 from __future__ import annotations
@@ -73,7 +78,7 @@ def full_length(name: str, out: Path) -> dict[str, float]:
     error = Objective.create(spec["objective"], spec["risk"], 0.0, tracked, inputs)  # the metric alone
     tuned = nt.load_scenario(name, read_set_file(out / "best.toml"))
     signals = plant.signals()
-    out_doc = {"error_unit": signals.unit(objective.signal if objective.signal != POSITION else "x"),
+    out_doc = {"error_unit": signals.unit("x" if objective.metric == POSITION else objective.signal),
                "effort_unit": common(signals.unit(u) for u in inputs)}
     for label, res in zip(("shipped", "tuned"), nt.run_batch([base, tuned]), strict=True):
         effort = res.metrics()["effort"]
@@ -102,7 +107,8 @@ def summary(name: str, out: Path) -> dict:
     row["change"] = row["tuned_holdout"] / row["shipped_holdout"] - 1.0
     row["effort_ratio"] = extra["effort_tuned"] / extra["effort_shipped"] if extra else math.nan
     row["peak_ratio"] = extra["peak_tuned"] / extra["peak_shipped"] if extra else math.nan
-    full_ok = not extra or (row["full_tuned"] <= row["full_shipped"] and row["effort_ratio"] <= EFFORT)
+    full_ok = not extra or (row["full_tuned"] <= row["full_shipped"] and row["effort_ratio"] <= EFFORT
+                            and row.get("error_tuned", -math.inf) <= row.get("error_shipped", math.inf))
     row["clearly_better"] = bool(row["tuned_holdout"] <= CLEARLY * row["shipped_holdout"] and row["tuned_diverged"] == 0
                                  and full_ok)
     return row

@@ -29,12 +29,14 @@ import time
 from pathlib import Path
 
 NAME = "wmr-mlp-computed-torque"
+UNPRICED = 0.0  # effort_weight: the error alone, as docs/benchmarks.md measured it (the [tune] table prices the peak)
 
 
 def study(args: argparse.Namespace, prune: bool, out: Path) -> dict:
     from neurotrack.workflows.tune import TuneSpec, tune
 
-    spec = TuneSpec.create(NAME, [f"sim.t_final={args.t_final}"], robust_samples=args.samples, prune=prune, seed=0)
+    spec = TuneSpec.create(NAME, [f"sim.t_final={args.t_final}"], robust_samples=args.samples, prune=prune, seed=0,
+                           effort_weight=UNPRICED)
     shutil.rmtree(out, ignore_errors=True)
     t0 = time.perf_counter()
     outcome = tune(spec, out, trials=args.trials)
@@ -58,7 +60,8 @@ def gradient(args: argparse.Namespace, tmp: Path) -> dict:
     from neurotrack.workflows.tune.grad import GradRunner, gradient_program
     from neurotrack.workflows.tune.study import open_study
 
-    spec = TuneSpec.create(NAME, [f"sim.t_final={args.t_final}"], robust_samples=args.samples, method="grad")
+    spec = TuneSpec.create(NAME, [f"sim.t_final={args.t_final}"], robust_samples=args.samples, method="grad",
+                           effort_weight=UNPRICED)
     setup = TuneSetup.create(spec)
     runner = GradRunner(open_study(setup, f"sqlite:///{tmp / 'grad.db'}", "bench"), setup,
                         Evaluator(setup, call_size(setup.samples)))

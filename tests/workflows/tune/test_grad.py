@@ -42,8 +42,8 @@ def test_the_jax_objective_is_the_metric(runner):
     theta = np.zeros(2)  # the shipped gains
     scores, _, out = evaluate(runner, theta)
     rows = r.evaluator.run([(0, r.setup.shipped_values(), i) for i in range(r.setup.samples)])
-    # the table's price on the peak torque (0.3·max |u|) included: the JAX max is the metrics' max_abs
-    assert r.setup.objective.effort == "peak" and r.setup.objective.effort_weight == 0.3
+    # the table's price on the peak torque (0.013·max |u|) included: the JAX max is the metrics' max_abs
+    assert r.setup.objective.effort == "peak" and r.setup.objective.effort_weight == 0.013
     want = [r.setup.objective.score(row) for row in rows]
     np.testing.assert_allclose(scores, want, rtol=1e-12)
     assert np.all(np.asarray(want) > [row["position.rms_steady"] for row in rows])

@@ -96,9 +96,9 @@ def test_defaults_come_from_the_tune_table_and_options_replace_them():
     s = setup()
     assert [p.column for p in s.params] == ["controller.gains.K4", "controller.gains.F", "controller.gains.G",
                                             "controller.gains.K3"]
-    # the table prices the peak torque (issue 25): 0.3 m/(N m)
-    assert s.samples == 16 and s.objective.describe() == "mean of position.rms_steady + 0.3·peak effort"
-    assert (s.objective.effort, s.spec.effort, s.spec.effort_weight) == ("peak", "peak", 0.3)
+    # the table prices the peak torque (issue 25): 0.013 m/(N m)
+    assert s.samples == 16 and s.objective.describe() == "mean of position.rms_steady + 0.013·peak effort"
+    assert (s.objective.effort, s.spec.effort, s.spec.effort_weight) == ("peak", "peak", 0.013)
     assert setup(effort="rms", effort_weight=0.0).objective.describe() == "mean of position.rms_steady"
     assert s.shipped_values() == {"controller.gains.K4": 5.0, "controller.gains.F": 5.0, "controller.gains.G": 5.0,
                                   "controller.gains.K3": 5.0}
@@ -149,7 +149,7 @@ def test_a_study_stored_before_the_effort_option_resumes_as_rms():
     old = s.compared()
     del old["effort"]
     assert s.differences(old) == []
-    assert TuneSpec.create(NAME, SHORT).differences(old) == ['effort: "rms" → "peak"', "effort_weight: 0.0 → 0.3"]
+    assert TuneSpec.create(NAME, SHORT).differences(old) == ['effort: "rms" → "peak"', "effort_weight: 0.0 → 0.013"]
 
 
 def test_the_new_metrics_are_objectives_and_a_run_that_never_settles_scores_inf():
