@@ -570,7 +570,9 @@ pendulum: `q1.rms_steady`, rad), over each scenario's steady window. **Against t
 (`--baselines`, issue 23): every classical law that can drive the scenario's plant runs beside the ablations
 with its default gains on the same plant, reference and levels; `full ÷ best classical` is the paper's law's
 error over the best of them (below 1: the paper's law wins). The baselines are not tuned here (nor, yet, in
-the league); `computed-torque-oracle` is handed the true plant, a non-deployable bound, never "best".
+the league); `computed-torque-oracle` is handed the true plant, a non-deployable bound, never "best". Beside
+every error stands what it cost (issue 25): the run's largest input |u| (peak) and its RMS effort
+sqrt(Σ INPUT.rms²), in the plant's input unit (N m, or V on the Mecanum robots).
 
 Summary at the nominal level:
 

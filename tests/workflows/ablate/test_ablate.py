@@ -107,13 +107,21 @@ def test_the_study_writes_its_table_summary_json_and_chart(study, tmp_path):
     rows = pd.read_csv(tmp_path / "ablation.csv")
     assert len(rows) == 10 and not rows["run.diverged"].any()
     summary = pd.read_csv(tmp_path / "summary.csv")
-    assert list(summary.columns) == ["ablation", "level", "n", "mean", "min", "max", "diverged", "ratio"]
+    assert list(summary.columns) == ["ablation", "level", "n", "mean", "min", "max", "diverged", "ratio", "peak",
+                                     "effort"]
     assert np.allclose(summary[summary.ablation == "full"]["ratio"], 1.0)
+    # beside the error, what it cost: the largest input and the RMS effort, from the rows' INPUT.max_abs, INPUT.rms
+    cell = rows[(rows.ablation == "full") & (rows.level == "nominal")]
+    full = summary[(summary.ablation == "full") & (summary.level == "nominal")].iloc[0]
+    assert full["peak"] == pytest.approx(cell[["tau_r.max_abs", "tau_l.max_abs"]].max(axis=1).mean(), rel=1e-12)
+    assert full["effort"] == pytest.approx(np.hypot(cell["tau_r.rms"], cell["tau_l.rms"]).mean(), rel=1e-12)
     doc = json.loads((tmp_path / "ablation.json").read_text())
     assert doc["metric"] == POSITION and doc["aliases"] == {"robust-off": "full"}
     assert doc["contribution"]["nominal"] == pytest.approx(study.contribution()["nominal"])
     md = markdown_tables(study)
     assert "| robust-off (= full) |" in md and "nominal" in md
+    assert f"; peak {full['peak']:.3g}, RMS {full['effort']:.3g}" in md and "in N m" in md
+    assert doc["effort_unit"] == "N m"
 
 
 def test_the_command_prints_the_contribution_and_refuses_bad_input(tmp_path):
