@@ -1,10 +1,13 @@
 """The ``-tuned`` variants were tuned with a price on effort (issue 25, point 8): each base scenario's ``[tune]``
 table prices its effort (``effort``, ``effort_weight``), each variant carries that table and its ``[notes] tuned``
-names the price it was tuned with (``scripts/tune_all.py --write-variants`` writes them), and the variants whose
-price is on the peak do not buy their tracking with a larger peak than the shipped gains' (the unpriced tuning's
-pendulum asked for 346 N m in its first second against the shipped 39 N m)."""
+names the price it was tuned with (``scripts/tune_all.py --write-variants`` writes them), docs/tuning.md's table
+shows the error, peak input and RMS effort its notes give, and the variants whose price is on the peak stay near
+the shipped gains' peak (the unpriced tuning's pendulum asked for 346 N m in its first second against the shipped
+39 N m)."""
 
 from __future__ import annotations
+
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -52,3 +55,27 @@ def test_the_peak_priced_variants_keep_near_the_shipped_peak():
     ratio = dict(zip(names, np.round(tuned / shipped, 3), strict=True))
     assert np.all(tuned <= 1.3 * shipped), ratio
     assert ratio["pendulum-rnn-pi-tuned"] < 1.0, ratio  # the unpriced tuning's 9× is what issue 25 reported
+
+
+def _tune_all_table() -> dict[str, dict[str, str]]:
+    """docs/tuning.md's table between the tune-all markers (scripts/tune_all.py writes it): {scenario: {column:
+    cell}}."""
+    text = (Path(__file__).resolve().parents[2] / "docs" / "tuning.md").read_text()
+    body = text.split("<!-- tune-all:begin -->", 1)[1].split("<!-- tune-all:end -->", 1)[0]
+    rows = [[c.strip() for c in line.strip().strip("|").split("|")] for line in body.splitlines()
+            if line.startswith("| ")]
+    head = rows[0]
+    return {r[0]: dict(zip(head, r, strict=True)) for r in rows[1:]}
+
+
+@pytest.mark.parametrize("name", DEFAULTS)
+def test_the_tuning_table_shows_error_peak_and_rms_effort_as_the_variant_notes_do(name):
+    """Both come from one run of scripts/tune_all.py: a rerun that rewrites the one and not the other fails here."""
+    row = _tune_all_table()[name]
+    note = find_scenario(f"{name}-tuned")["notes"]["tuned"]
+    for column, said in (("error", "error"), ("peak input", "largest input"),
+                         ("RMS effort", "RMS effort (sqrt Σ input RMS²)")):
+        shipped, _, rest = row[column].partition(" / ")
+        tuned, _, unit = rest.partition(" ")
+        assert unit in ("m", "rad", "N m", "V"), row[column]  # absolute values, with units
+        assert f"{said} {tuned} against {shipped} {unit}" in note, (column, row[column], note)
