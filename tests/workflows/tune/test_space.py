@@ -167,6 +167,7 @@ def test_the_new_metrics_are_objectives_and_a_run_that_never_settles_scores_inf(
     (["--param", "controller.gains.K9=loguniform(1,2)"], "unknown key 'controller.gains.K9'"),
     (["--robust", "plant.mass=uniform(12,8)"], "--robust 'plant.mass=uniform(12,8)'"),
     (["--objective", "nope.rms"], "--objective 'nope.rms'"),
+    (["--effort", "max"], "--effort 'max': expected rms or peak"),
     (["--trials", "0"], "--trials: must be at least 1"),
     (["--method", "grad", "--scheduler", "tcp://127.0.0.1:1"], "--scheduler: runs the Optuna backend"),
 ])
