@@ -64,9 +64,9 @@ def full_length(name: str, out: Path) -> dict[str, float]:
     import numpy as np
 
     import neurotrack as nt
-    from neurotrack.plants.signals import common
     from neurotrack.results.result_set import POSITION, result_row
     from neurotrack.scenarios.loader import read_set_file
+    from neurotrack.signals import common
     from neurotrack.workflows.tune.objective import Objective
 
     spec = json.loads((out / "tune.json").read_text())["spec"]

@@ -13,7 +13,7 @@ SRC = Path(neurotrack.__file__).parent
 # lowest first; a module may import from its own layer or below
 LAYERS = [
     ("numerics", ("_ops", "_autoload", "infra", "description", "registry")),
-    ("models", ("references", "tasks", "networks", "plants", "controllers")),
+    ("models", ("signals", "references", "tasks", "networks", "plants", "controllers")),
     ("engine", ("sim",)),
     ("scenarios", ("scenarios",)),
     ("core", ("metrics", "results")),
@@ -117,3 +117,29 @@ def test_model_code_has_no_matmul_operator_outside_its_exceptions():
             if n:
                 found[str(f.relative_to(SRC))] = n
     assert found == allowed
+
+
+_IMPORT_EACH_FIRST = """
+import importlib, pkgutil, sys
+import neurotrack
+names = [m.name for m in pkgutil.walk_packages(neurotrack.__path__, "neurotrack.")]
+for name in names:
+    for k in [k for k in sys.modules if k == "neurotrack" or k.startswith("neurotrack.")]:
+        del sys.modules[k]
+    try:
+        importlib.import_module(name)
+    except Exception as exc:
+        print(f"{name}: {type(exc).__name__}: {exc}")
+"""
+
+
+def test_every_module_imports_first_in_a_fresh_interpreter():
+    """What the static graph above does not see: a package's __init__ that imports all its modules (the plants,
+    the controllers) runs them when any one is imported, so a reference importing a plant module once closed a
+    cycle that broke ``from neurotrack.references.base import RefView`` as a program's first import."""
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", _IMPORT_EACH_FIRST], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout == "", "modules that fail as a program's first import:\n" + out.stdout

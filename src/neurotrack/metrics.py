@@ -12,7 +12,7 @@
      "signals": {COLUMN: {"role": str, "unit": str[, "of": str]}}}   (every recorded column, as declared)
 
 ``signals`` (absent in a run directory written before runs declared their columns) gives each column of
-``timeseries.csv`` its role (``plants.signals.COLUMN_ROLES``: time, state, recorded, reference, error, input,
+``timeseries.csv`` its role (``signals.COLUMN_ROLES``: time, state, recorded, reference, error, input,
 command, controller, lyapunov), its unit (SI; ``"1"`` unitless, ``"mixed"`` a sum of terms in different units,
 ``"count"`` raw actuator counts, ``""`` unknown) and, for a reference or an error, the signal it is ``of``.
 

@@ -10,8 +10,8 @@ import pandas as pd
 import pytest
 
 from neurotrack.metrics import effort_metrics, tracking_metrics
-from neurotrack.plants.signals import Columns, Signal
 from neurotrack.results.result import Result
+from neurotrack.signals import Columns, Signal
 from neurotrack.sim import SimSettings
 from neurotrack.sim.simulate import RawRun
 

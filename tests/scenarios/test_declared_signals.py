@@ -10,10 +10,10 @@ import re
 import pytest
 
 import neurotrack.plants  # noqa: F401  (the bundled plants register themselves)
-from neurotrack.plants.signals import COLUMN_ROLES, COUNT, MIXED
 from neurotrack.scenarios import list_scenarios, load_scenario
 from neurotrack.scenarios.loader import apply_overrides, build_scenario, bundled_scenarios, read_scenario
 from neurotrack.scenarios.pairs import pair_table
+from neurotrack.signals import COLUMN_ROLES, COUNT, MIXED
 
 VALID = [p for p in pair_table() if p.ok and p.scenario is not None]
 

@@ -15,7 +15,6 @@ import pytest
 
 import neurotrack.plants  # noqa: F401  (the bundled plants register themselves)
 from neurotrack.description import build
-from neurotrack.plants.signals import MIXED, UNITS, Signal, Signals
 from neurotrack.registry import kinds, lookup
 from neurotrack.results.plotting import axis_label, input_limits, signal_unit
 from neurotrack.results.result_set import UNITS as RESULT_SET_UNITS
@@ -23,6 +22,7 @@ from neurotrack.results.result_set import unit_label
 from neurotrack.runtime.layout import measurement_layout
 from neurotrack.runtime.units import input_unit, measurement_unit
 from neurotrack.scenarios import list_scenarios, load_scenario
+from neurotrack.signals import MIXED, UNITS, Signal, Signals
 
 # signal_unit(name, plant kind) of every recorded signal, computed with the code before the merge (None: no unit)
 ARM = {

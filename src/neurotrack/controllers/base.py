@@ -39,8 +39,8 @@ import numpy as np
 from neurotrack.controllers.requirements import Requires
 from neurotrack.description import param, system
 from neurotrack.plants.base import Plant
-from neurotrack.plants.signals import Signal
 from neurotrack.references.base import RefView
+from neurotrack.signals import Signal
 
 Array = jax.Array
 State = Any  # a pytree of arrays

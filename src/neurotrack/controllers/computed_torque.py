@@ -36,9 +36,9 @@ from neurotrack.controllers.requirements import Requires
 from neurotrack.controllers.task_loop import TaskLoop
 from neurotrack.description import param, system
 from neurotrack.plants.capabilities import Mechanical
-from neurotrack.plants.signals import Signal
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.signals import Signal
 from neurotrack.tasks.demands import error_signals
 
 Array = jax.Array

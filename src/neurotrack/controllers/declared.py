@@ -1,5 +1,5 @@
 """What a controller declares it records (``Controller.declared_signals``): each signal of its ``step`` with a
-role and a unit taken from its model's Signals table (``neurotrack.plants.signals``), never parsed from a name.
+role and a unit taken from its model's Signals table (``neurotrack.signals``), never parsed from a name.
 
 A signal along the model's velocities has a velocity's unit (``per_velocity``), a generalised force the unit
 conjugate to it (``forces``: N along a length, N m along an angle), a norm the unit its entries share or
@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 
-from neurotrack.plants.signals import Signal, common, force_along
+from neurotrack.signals import Signal, common, force_along
 
 Unit = Callable[[str], str]
 

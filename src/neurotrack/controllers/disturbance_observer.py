@@ -73,9 +73,9 @@ from neurotrack.controllers.computed_torque import ComputedTorque
 from neurotrack.controllers.declared import forces, norm_of, per_velocity
 from neurotrack.description import param, system
 from neurotrack.plants.capabilities import Mechanical, Nonholonomic, Unicycle
-from neurotrack.plants.signals import Signal, force_along
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.signals import Signal, force_along
 from neurotrack.tasks.demands import error_signals
 from neurotrack.tasks.unicycle import pose_rate
 

@@ -37,9 +37,9 @@ from neurotrack.networks.dynamic import (
 from neurotrack.networks.projection import check_projection, project_gain_rate
 from neurotrack.plants.base import Plant
 from neurotrack.plants.capabilities import Mechanical
-from neurotrack.plants.signals import Signal, force_along
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.signals import Signal, force_along
 
 Array = jax.Array
 

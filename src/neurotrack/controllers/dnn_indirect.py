@@ -53,9 +53,9 @@ from neurotrack.networks.dynamic import affine_control, affine_learning, affine_
 from neurotrack.networks.leakage import LeakageFields
 from neurotrack.networks.projection import check_projection, project_gain_rate
 from neurotrack.plants.capabilities import Mechanical
-from neurotrack.plants.signals import Signal
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.signals import Signal
 from neurotrack.tasks.demands import error_signals, task_lyapunov_signal
 
 Array = jax.Array

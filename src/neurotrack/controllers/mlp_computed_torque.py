@@ -40,9 +40,9 @@ from neurotrack.description import option, param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.networks.mlp import lewis_rates, mlp_forward
 from neurotrack.plants.capabilities import Mechanical
-from neurotrack.plants.signals import Signal, force_along
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.signals import Signal, force_along
 from neurotrack.tasks.demands import error_signals
 
 Array = jax.Array

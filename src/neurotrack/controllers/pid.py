@@ -51,9 +51,9 @@ from neurotrack.controllers.task_loop import TaskLoop
 from neurotrack.description import param, system
 from neurotrack.plants.base import Plant
 from neurotrack.plants.capabilities import Mechanical
-from neurotrack.plants.signals import Signal, per_second, times_second
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.signals import Signal, per_second, times_second
 from neurotrack.tasks.demands import error_signals
 
 Array = jax.Array

@@ -51,9 +51,9 @@ from neurotrack.infra.errors import ConfigError
 from neurotrack.networks.dynamic import actuated_rows, rnn_learning, rnn_rate
 from neurotrack.networks.leakage import LeakageFields
 from neurotrack.plants.capabilities import Mechanical
-from neurotrack.plants.signals import Signal, times_second
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.signals import Signal, times_second
 from neurotrack.tasks.desired import desired_motion, motion_keys
 
 Array = jax.Array

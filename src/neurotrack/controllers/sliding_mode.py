@@ -65,9 +65,9 @@ from neurotrack.controllers.declared import forces, norm_of, per_velocity, scala
 from neurotrack.description import param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.plants.capabilities import Mechanical
-from neurotrack.plants.signals import Signal, force_along
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.signals import Signal, force_along
 from neurotrack.tasks.demands import error_signals
 
 Array = jax.Array

@@ -65,9 +65,9 @@ from neurotrack.description import option, param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.networks.projection import project_box_rate
 from neurotrack.plants.capabilities import Mechanical
-from neurotrack.plants.signals import Signal
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.signals import Signal
 from neurotrack.tasks.demands import error_signals
 
 Array = jax.Array

@@ -41,9 +41,9 @@ from neurotrack.infra.errors import ConfigError
 from neurotrack.networks.leakage import LeakageFields
 from neurotrack.networks.mlp import lewis_rates
 from neurotrack.plants.capabilities import Mechanical
-from neurotrack.plants.signals import Signal, force_along, per_second
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.signals import Signal, force_along, per_second
 from neurotrack.tasks.desired import desired_motion, motion_keys
 
 Array = jax.Array

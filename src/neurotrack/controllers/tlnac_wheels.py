@@ -51,9 +51,9 @@ from neurotrack.description import option, param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.networks.leakage import LeakageFields
 from neurotrack.plants.base import Plant
-from neurotrack.plants.signals import COUNT, Signal
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.signals import COUNT, Signal
 from neurotrack.tasks.actuator_space import actuator_errors
 from neurotrack.tasks.desired import motion_keys
 

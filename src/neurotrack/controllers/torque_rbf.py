@@ -47,9 +47,9 @@ from neurotrack.infra.errors import ConfigError
 from neurotrack.networks.leakage import LeakageFields
 from neurotrack.networks.rbf import gaussian_rbf, rbf_output, rbf_weight_rate, ring_centres
 from neurotrack.plants.capabilities import Mechanical, Unicycle
-from neurotrack.plants.signals import Signal
 from neurotrack.references.base import RefView
 from neurotrack.registry import register
+from neurotrack.signals import Signal
 from neurotrack.tasks.demands import Demands, error_signals, sinc_demands, task_name
 from neurotrack.tasks.desired import motion_keys
 

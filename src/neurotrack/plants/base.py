@@ -8,7 +8,7 @@ import jax
 
 from neurotrack.plants.drawing import Drawing
 from neurotrack.plants.message_layout import MessageLayout
-from neurotrack.plants.signals import Signals, plant_signals
+from neurotrack.signals import Signals, plant_signals
 
 Array = jax.Array
 
@@ -43,7 +43,7 @@ class Plant:
     default_unit: ClassVar[str] = ""  # the unit of a name ``units`` leaves out ("" where unknown)
 
     def signals(self) -> Signals:
-        """The plant's signals with their units, roles and input limits (``neurotrack.plants.signals``)."""
+        """The plant's signals with their units, roles and input limits (``neurotrack.signals``)."""
         return plant_signals(self)
 
     def input_limits(self) -> dict[str, tuple[float, float]]:

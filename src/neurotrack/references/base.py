@@ -13,7 +13,7 @@ from typing import Any
 import jax
 import jax.numpy as jnp
 
-from neurotrack.plants.signals import Signal
+from neurotrack.signals import Signal
 
 Array = jax.Array
 

@@ -16,9 +16,9 @@ import jax.numpy as jnp
 
 from neurotrack._ops.sincos import cos_sin
 from neurotrack.description import param, system
-from neurotrack.plants.signals import Signal
 from neurotrack.references.base import Reference, joint_reference_signals
 from neurotrack.registry import register
+from neurotrack.signals import Signal
 
 Array = jax.Array
 

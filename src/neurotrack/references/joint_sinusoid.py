@@ -20,9 +20,9 @@ import numpy as np
 from neurotrack._ops.sincos import cos_sin
 from neurotrack.description import param, system
 from neurotrack.infra.errors import ConfigError
-from neurotrack.plants.signals import Signal
 from neurotrack.references.base import Reference, joint_reference_signals
 from neurotrack.registry import register
+from neurotrack.signals import Signal
 
 Array = jax.Array
 

@@ -18,9 +18,9 @@ import numpy as np
 from neurotrack._ops.sincos import cos_sin
 from neurotrack.description import option, param, system
 from neurotrack.infra.errors import ConfigError
-from neurotrack.plants.signals import Signal
 from neurotrack.references.base import POSE_REFERENCE_SIGNALS, Reference
 from neurotrack.registry import register
+from neurotrack.signals import Signal
 
 Array = jax.Array
 

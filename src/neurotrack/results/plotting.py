@@ -2,7 +2,7 @@
 
 Every axis carries its unit: ``signal_unit`` reads the unit a run declares for each of its columns
 (``Result.columns``: ``u1`` is a voltage on the Mecanum robot, unitless on the DNN plant); handed a plant (or its
-Signals table) instead, it falls back on the plant's table and the name (``plants.signals.unit_from_name``).
+Signals table) instead, it falls back on the plant's table and the name (``signals.unit_from_name``).
 ``input_limits`` reads a plant's actuator limits off its own ``saturate``. The figures themselves are drawn by
 ``neurotrack.results.figures`` from plain data (``figure_data``), in the command line's figure process when it has
 one (``neurotrack.results.figure_worker``).
@@ -17,12 +17,12 @@ from typing import Any
 
 import numpy as np
 
-from neurotrack.plants.signals import UNITS as UNITS  # the units of the signals that are no plant's own
-from neurotrack.plants.signals import axis_unit
 from neurotrack.results import figure_worker
 from neurotrack.results.figures import FigureData, draw_all
 from neurotrack.results.figures import save_figure as save_figure  # the figures' layout and dpi
 from neurotrack.results.figures import weight_norms as weight_norms
+from neurotrack.signals import UNITS as UNITS  # the units of the signals that are no plant's own
+from neurotrack.signals import axis_unit
 
 BIG = 1e12                          # an input this large is limited by any actuator that has a limit
 

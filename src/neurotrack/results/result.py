@@ -16,7 +16,7 @@ import jax
 import numpy as np
 
 from neurotrack.metrics import effort_metrics, lyapunov_metrics, tracking_metrics
-from neurotrack.plants.signals import Columns, Signal
+from neurotrack.signals import Columns, Signal
 from neurotrack.sim.simulate import RawRun
 
 

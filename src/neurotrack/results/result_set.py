@@ -30,10 +30,10 @@ from pathlib import Path
 from typing import Any
 
 from neurotrack.metrics import EFFORT_KEYS, TRACKING_KEYS, position_rms_steady
-from neurotrack.plants.signals import UNITS as UNITS  # the units of the signals that are no plant's own
-from neurotrack.plants.signals import axis_unit
 from neurotrack.results.result import Result
 from neurotrack.results.styles import common_step, dashed, log_floor, mark_times, position_error, style
+from neurotrack.signals import UNITS as UNITS  # the units of the signals that are no plant's own
+from neurotrack.signals import axis_unit
 
 LABEL = "label"
 POSITION = "position.rms_steady"

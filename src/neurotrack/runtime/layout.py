@@ -16,7 +16,7 @@ import numpy as np
 
 from neurotrack.infra.errors import ConfigError
 from neurotrack.plants.base import Plant
-from neurotrack.plants.signals import measurement_pieces
+from neurotrack.signals import measurement_pieces
 
 
 @dataclass(frozen=True)
@@ -95,7 +95,7 @@ class MeasurementLayout:
 
 def measurement_layout(plant: Plant) -> MeasurementLayout:
     """The layout of ``plant.measure``, its components named as the plant's Signals name them
-    (``neurotrack.plants.signals.measurement_pieces``)."""
+    (``neurotrack.signals.measurement_pieces``)."""
     shapes, names = measurement_pieces(plant)
     pieces, start = [], 0
     for key, shape in shapes:

@@ -16,8 +16,8 @@ from neurotrack.controllers.base import Controller
 from neurotrack.description import option, param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.plants.base import Plant
-from neurotrack.plants.signals import MIXED, Columns, Signal
 from neurotrack.references.base import Reference, RefView
+from neurotrack.signals import MIXED, Columns, Signal
 
 Array = jax.Array
 State = dict[str, Any]

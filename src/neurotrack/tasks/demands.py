@@ -14,8 +14,8 @@ import jax
 import jax.numpy as jnp
 
 from neurotrack.plants.capabilities import Unicycle
-from neurotrack.plants.signals import MIXED, Signal
 from neurotrack.references.base import RefView
+from neurotrack.signals import MIXED, Signal
 from neurotrack.tasks.desired import desired_motion
 from neurotrack.tasks.joint_space import joint_lyapunov, reference_velocity
 from neurotrack.tasks.kanayama import kanayama_commanded, kanayama_lyapunov

@@ -18,7 +18,7 @@ from neurotrack.workflows.league.outputs import fmt_interval, markdown, tuned_ag
 from neurotrack.workflows.league.plan import plan, with_tuned
 from neurotrack.workflows.league.space import overrides, search_space
 from neurotrack.workflows.league.stats import cell_table, headline
-from neurotrack.workflows.league.tuned import from_toml, to_toml
+from neurotrack.workflows.league.tuned import from_toml, shipped_tuned, to_toml
 from neurotrack.workflows.league.tuning import TRAINING_SEED, Tuned, TuneJob, doc_key, score, tune_pair
 
 
@@ -158,3 +158,16 @@ def test_a_rerun_resumes_the_studies_and_the_groups(league, monkeypatch):
     again = run_league(spec, out, plots=False, workers=1)
     assert again.summary["groups_computed"] == 0
     assert again.summary["tuning"] == first.summary["tuning"]
+
+
+def test_the_shipped_tuned_gains_cover_every_pair_and_are_current():
+    """The tuned gains that ship were tuned on the pairs as they are now (else: rerun the command in its meta)."""
+    meta, tuned = shipped_tuned()
+    assert meta["command"].startswith("neurotrack league") and "--tune" in meta["command"] and meta["commit"]
+    current = {e.name: doc_key(e.doc) for e in entrants()}
+    assert set(tuned) == set(current), "a pair without tuned gains: rerun " + meta["command"]
+    stale = sorted(k for k, t in tuned.items() if t.doc_key != current[k])
+    assert not stale, f"tuned on another document of the pair: {stale}; rerun {meta['command']}"
+    for name, t in tuned.items():
+        assert t.trials == t.budget == meta["budget"], name   # the same budget for every pair
+        assert not t.gains or t.training_tuned <= t.training_shipped, name

@@ -33,9 +33,9 @@ import numpy as np
 
 from neurotrack.infra.errors import ConfigError
 from neurotrack.metrics import EFFORT_KEYS, TRACKING_KEYS, lyapunov_metrics
-from neurotrack.plants.signals import common
 from neurotrack.results.result import Result
 from neurotrack.results.result_set import DIVERGED, POSITION, ResultSet
+from neurotrack.signals import common
 from neurotrack.workflows.ablate.plan import AblationPlan
 
 LEARNING_OFF = "learning-off"

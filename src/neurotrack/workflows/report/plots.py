@@ -14,9 +14,9 @@ import plotly.graph_objects as go
 import plotly.io as pio
 from plotly.subplots import make_subplots
 
-from neurotrack.plants.signals import Columns
 from neurotrack.results.plotting import plant_from_doc, plant_from_toml, signal_unit
 from neurotrack.results.styles import COLORS, PLAIN, Style, style
+from neurotrack.signals import Columns
 
 MAX_POINTS = 2400
 ROW_PX = 165      # height of one stacked axis

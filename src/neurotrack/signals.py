@@ -1,4 +1,8 @@
-"""The signals a plant declares: each state, input, recorded signal and flat measurement component with its unit.
+"""The signals a model declares: each state, input, recorded signal and flat measurement component with its unit
+(a plant's), and every column of a run with its role (the plants', references', tasks' and controllers').
+
+A module of its own below the model packages, which all declare signals: inside ``plants`` (whose package imports
+every plant, and the plants the tasks and references) a reference or task importing it closed an import cycle.
 
 A plant class declares ``units`` (name -> SI unit, ``"1"`` for a unitless quantity) for the names it owns;
 ``Plant.signals()`` builds the table from ``state_names``, ``input_names``, what ``record`` adds and the flat
