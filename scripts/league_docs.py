@@ -51,9 +51,18 @@ INTRO = """
   (295 N in x and y, the motors' back-EMF included) makes "20 % of the peak" a disturbance no law rejects within
   12 V: on that path every law, the oracle included (0.44 m), ends about half a metre off. That cell measures the
   robot, not the laws; on the league's slower paths the same condition costs 5–11 cm.
-- **Times**: the line above is the last run into the league's directory; a first, cold run of the whole league
-  took 1440 s with two worker processes on 2 cores (docs/benchmarks.md), and a rerun resumes every group whose
-  cells did not change.
+- **Times**: the line above is the last run into the league's directory (the shipped-gain groups resumed from the
+  league before it); a first, cold run of the whole league at the shipped gains took 1440 s with two worker
+  processes on 2 cores, and `--tune` took 2670 s for the 67 studies (32 trials × 6 training runs each) plus 680 s
+  for the tuned groups, on the same 2 cores shared with other jobs (docs/benchmarks.md); a rerun resumes every
+  study and group whose inputs did not change.
+- **What the tuning shows**: tuned alike, the classical laws gain the most (a decade or two of steady error on
+  most robots), and the tuned disturbance observer (`computed-torque-dob`) has the lowest median in 125 of the
+  210 (robot, reference, condition) columns (TLNAC 22, sliding mode 21, the dynamic-NN law 19); no neural law beats the best tuned classical law on its own robot at nominal (the block in the README and
+  docs/ablations.md). Overfitting is visible where the training set is narrow: on the dynamic-NN paper's robot
+  (`diffdrive:wmr-dnn-indirect`) the tuned PID and observer are 2000–100 000× better on the training conditions
+  and 24–44× *worse* on the held-out cells. `dnn-identifier` identifies, it does not track: its gains move nothing
+  the objective sees.
 - **Add your own**: `--condition heavy:truth.mass.scale=2,truth.inertia.scale=2` (roles) or
   `--condition noisy:sim.mode=sampled,sim.noise_std=0.01` (any scenario key), and `--reference FILE.toml` with
   forms in `references.toml`'s format (a path form and a joint form reach every pair).

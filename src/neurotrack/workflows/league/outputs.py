@@ -186,7 +186,8 @@ def tuned_against_shipped(cells: pd.DataFrame, summary: dict[str, Any]) -> list[
     other reference and condition): overfitting shows as a gain in training that the held-out cells lose."""
     studies = summary.get("tuning", {})
     lines = ["", "## Tuned against shipped gains", "",
-             "Training objective J (what the study minimized: " + summary.get("tuning_meta", {}).get("objective", "")
+             "Training objective J (what the study minimized, \"diverged\" where a training run diverged: "
+             + summary.get("tuning_meta", {}).get("objective", "")
              + ") at the shipped gains and at the tuned ones; then the league's median steady error at the tuned "
              "gains ÷ at the shipped ones (below 1: tuning helped), as the median over the cells of the training "
              f"conditions ({', '.join(TRAINING_CONDITIONS)} on the paper's reference, fresh seeds) and over the "
@@ -202,11 +203,15 @@ def tuned_against_shipped(cells: pd.DataFrame, summary: dict[str, Any]) -> list[
         ratio = g[f"{HEAD}.median"] / g[f"{HEAD}.median_s"]
         ok = (g["diverged"] == 0) & (g["diverged_s"] == 0)
         verdicts = [_versus(_side(r, ""), _side(r, "_s")) for _, r in g[~train].iterrows()]
-        j = f"{fmt(st['training_shipped'])} → {fmt(st['training_tuned'])}" if st else "—"
+        j = f"{_objective(st['training_shipped'])} → {_objective(st['training_tuned'])}" if st else "—"
         lines.append(f"| {law} on {robot} | {st.get('trials', '—')} | {j} | {_median(ratio[train & ok])} | "
                      f"{_median(ratio[~train & ok])} | {verdicts.count('better')} / {verdicts.count('tie')} / "
                      f"{verdicts.count('worse')} of {len(verdicts)} |")
     return lines
+
+
+def _objective(j: float) -> str:
+    return "diverged" if j == math.inf else fmt(j)
 
 
 def _side(rec: Any, suffix: str) -> dict[str, Any]:
