@@ -58,11 +58,12 @@ INTRO = """
   study and group whose inputs did not change.
 - **What the tuning shows**: tuned alike, the classical laws gain the most (a decade or two of steady error on
   most robots), and the tuned disturbance observer (`computed-torque-dob`) has the lowest median in 125 of the
-  210 (robot, reference, condition) columns (TLNAC 22, sliding mode 21, the dynamic-NN law 19); no neural law beats the best tuned classical law on its own robot at nominal (the block in the README and
+  210 (robot, reference, condition) columns (TLNAC 22, sliding mode 21, the dynamic-NN law 19); no neural law
+  beats the best tuned classical law on its own robot at nominal (the block in the README and
   docs/ablations.md). Overfitting is visible where the training set is narrow: on the dynamic-NN paper's robot
-  (`diffdrive:wmr-dnn-indirect`) the tuned PID and observer are 2000–100 000× better on the training conditions
-  and 24–44× *worse* on the held-out cells. `dnn-identifier` identifies, it does not track: its gains move nothing
-  the objective sees.
+  (`diffdrive:wmr-dnn-indirect`) the tuned PID and observer reach 4e-4 and 1e-5 of the shipped gains' error on
+  the training conditions and are 24× and 44× *worse* on the held-out cells. `dnn-identifier` identifies, it
+  does not track: its gains move nothing the objective sees.
 - **Add your own**: `--condition heavy:truth.mass.scale=2,truth.inertia.scale=2` (roles) or
   `--condition noisy:sim.mode=sampled,sim.noise_std=0.01` (any scenario key), and `--reference FILE.toml` with
   forms in `references.toml`'s format (a path form and a joint form reach every pair).

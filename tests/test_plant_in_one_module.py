@@ -11,6 +11,8 @@ import neurotrack
 
 SRC = Path(neurotrack.__file__).parent
 ARM_FILES = {SRC / "plants" / "two_link_arm.py", SRC / "scenarios" / "arm-mlp-lewis.toml"}
+# generated data that names every robot: the league's tuned gains (``neurotrack league --tune`` writes it whole)
+GENERATED = {SRC / "workflows" / "league" / "tuned.toml"}
 ABOVE_MODELS = ("sim", "scenarios", "workflows", "commands", "runtime", "envs")
 
 
@@ -23,7 +25,8 @@ def runs_the_arm(p: Path) -> bool:
 def test_the_arm_lives_in_one_module_and_one_toml() -> None:
     names = re.compile(r"two[-_ ]link[-_ ]arm|TwoLinkArm|arm-mlp-lewis", re.IGNORECASE)
     naming = sorted(str(p.relative_to(SRC)) for p in SRC.rglob("*") if p.is_file() and p.suffix in (".py", ".toml")
-                    and p not in ARM_FILES and not runs_the_arm(p) and names.search(p.read_text(encoding="utf-8")))
+                    and p not in ARM_FILES | GENERATED and not runs_the_arm(p)
+                    and names.search(p.read_text(encoding="utf-8")))
     assert naming == []
     assert all(p.exists() for p in ARM_FILES)
 

@@ -113,11 +113,19 @@ class Signals:
 
 class Columns(dict):
     """The declared columns of a run: name -> ``Signal`` (role, unit, ``of``), in the order they are recorded.
-    ``plant`` is the plant's Signals table, read only for a name that is no column (``unit_from_name``)."""
+    ``plant`` is the plant's Signals table (or the plant, whose table is built when first read: that evaluates
+    the plant's equations eagerly, which a warm run that only prints its metrics should not), read only for a
+    name that is no column (``unit_from_name``)."""
 
-    def __init__(self, signals: Any = (), plant: Signals | None = None) -> None:
+    def __init__(self, signals: Any = (), plant: Any = None) -> None:
         super().__init__((s.name, s) for s in signals)
-        self.plant = plant
+        self._plant = plant
+
+    @property
+    def plant(self) -> Signals | None:
+        if self._plant is not None and not isinstance(self._plant, Signals):
+            self._plant = self._plant.signals()
+        return self._plant
 
     def unit(self, name: str) -> str | None:
         """The declared unit of column ``name`` (None when it is no column)."""
@@ -140,6 +148,12 @@ class Columns(dict):
     def from_json(cls, table: Mapping[str, Mapping[str, str]], plant: Signals | None = None) -> Columns:
         return cls((Signal(n, str(d.get("unit", "")), str(d.get("role", "controller")), of=d.get("of"))
                     for n, d in table.items()), plant)
+
+
+def declared_unit(plant: Any, name: str) -> str:
+    """The unit ``plant``'s class declares for its signal ``name`` (``units``, else ``default_unit``): what its
+    Signals table holds for a name it has, read without evaluating the plant (a declaration is static)."""
+    return dict(plant.units).get(name, plant.default_unit)
 
 
 def axis_unit(name: str, plant: Any = None) -> str | None:

@@ -32,7 +32,7 @@ def _fake_scenario(t_final: float = 1.0) -> SimpleNamespace:
     columns = Columns((Signal("t", "s", "time"), Signal("x", "m", "state"), Signal("e_x", "m", "error", of="x"),
                        Signal("u", "N", "input")))   # what ``ClosedLoop.columns`` declares
     loop = SimpleNamespace(plant=plant, sim=sim, controller=SimpleNamespace(reads_truth=False),
-                           columns=lambda: columns)
+                           columns=lambda recorded=None: columns)
     return SimpleNamespace(name="fake", loop=loop, to_toml=lambda: 'name = "fake"\n')
 
 

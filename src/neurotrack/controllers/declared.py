@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable
 
-from neurotrack.signals import Signal, common, force_along
+from neurotrack.signals import Signal, common, declared_unit, force_along
 
 Unit = Callable[[str], str]
 
@@ -20,8 +20,8 @@ def _same(unit: str) -> str:
 
 
 def unit_of(model: object, name: str) -> str:
-    """The unit the model's table declares for its signal ``name``."""
-    return model.signals().unit(name)  # type: ignore[attr-defined]
+    """The unit the model's class declares for its signal ``name`` (static: nothing is evaluated)."""
+    return declared_unit(model, name)
 
 
 def per_name(model: object, names: Iterable[str], label: Callable[[str], str], role: str = "controller",

@@ -67,10 +67,10 @@ class Result:
             t_div = float(recs["t"][-1] + loop.sim.record_dt)
         final = jax.tree_util.tree_map(lambda a: np.asarray(pick(a)), raw.final)
         n = 1 if index is None else int(np.shape(raw.diverged)[0])
-        declared = loop.columns()
+        declared = loop.columns(recorded=recs)
         # in declaration order; a name no one declares (a law that declares nothing): its unit is unknown
         columns = Columns((*(s for n, s in declared.items() if n in recs),
-                           *(Signal(k, "", "controller") for k in recs if k not in declared)), declared.plant)
+                           *(Signal(k, "", "controller") for k in recs if k not in declared)), loop.plant)
         return cls(
             scenario=scenario.name, signals=recs,
             tracked=tuple(columns.errors()), columns=columns,

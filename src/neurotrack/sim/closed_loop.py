@@ -17,7 +17,7 @@ from neurotrack.description import option, param, system
 from neurotrack.infra.errors import ConfigError
 from neurotrack.plants.base import Plant
 from neurotrack.references.base import Reference, RefView
-from neurotrack.signals import MIXED, Columns, Signal
+from neurotrack.signals import MIXED, Columns, Signal, declared_unit
 
 Array = jax.Array
 State = dict[str, Any]
@@ -164,22 +164,45 @@ class ClosedLoop:
 
         return tuple(jax.eval_shape(first))
 
-    def columns(self) -> Columns:
+    def columns(self, recorded: Any = None) -> Columns:
         """Every signal a run records, declared with its role and unit where it is produced (static: nothing is
         traced): time; the plant's states and records and its inputs (its Signals table); the reference's
         records (``Reference.declared_signals``); the error e_<name> of each tracked signal, in that signal's
         unit by construction; the controller's (``Controller.declared_signals``); the Lyapunov candidate. A
         recorded name no one declares (a law written outside neurotrack that declares nothing) gets role
-        ``"controller"`` and an unknown unit ``""`` from the result (``Result.from_raw``)."""
-        table = self.plant.signals()
-        plant = (*table.states, *table.recorded)
-        errors = tuple(Signal(f"e_{n}", table.unit(n), "error", of=n) for n in self.plant.tracked_names)
-        inputs = tuple(Signal(x.name, x.unit, "input", x.limits) for x in table.inputs)
+        ``"controller"`` and an unknown unit ``""`` from the result (``Result.from_raw``). Given the names a run
+        ``recorded``, the plant's part is read from them and the units its class declares, evaluating nothing
+        (a warm run traces no program); without, from its Signals table."""
+        if recorded is None:   # the plant's records by evaluating its equations once (its Signals table)
+            table = self.plant.signals()
+            plant: tuple[Signal, ...] = (*table.states, *table.recorded)
+            inputs = tuple(Signal(x.name, x.unit, "input", x.limits) for x in table.inputs)
+        else:
+            plant, inputs = self._plant_columns(recorded)
+        unit = {s.name: s.unit for s in plant}
+        errors = tuple(Signal(f"e_{n}", unit.get(n, declared_unit(self.plant, n)), "error", of=n)
+                       for n in self.plant.tracked_names)
         lyapunov = (Signal("lyapunov", MIXED, "lyapunov"),
                     *((Signal("lyapunov_dot", MIXED, "lyapunov", of="lyapunov"),)
                       if self.sim.lyapunov_rate and self.sim.mode != "sampled" else ()))
+        others = (*self.reference.declared_signals(), *self.controller.declared_signals())
+        if recorded is not None:   # what the reference and the controller declare is theirs, not the plant's
+            names = {s.name for s in others}
+            plant = tuple(s for s in plant if s.name not in names)
         return Columns((Signal("t", "s", "time"), *plant, *self.reference.declared_signals(), *errors, *inputs,
-                        *self.controller.declared_signals(), *lyapunov), plant=table)
+                        *self.controller.declared_signals(), *lyapunov), plant=self.plant)
+
+    def _plant_columns(self, recorded: Any) -> tuple[tuple[Signal, ...], tuple[Signal, ...]]:
+        """The plant's states and records and its inputs, from the names a run recorded and the units the plant
+        class declares (static: ``Plant.signals`` would evaluate the plant's equations, eagerly, to name its
+        records and measurement components)."""
+        states, inputs = tuple(self.plant.state_names), tuple(self.plant.input_names)
+        limits = self.plant.input_limits()
+        engine = {"t", "lyapunov", "lyapunov_dot", *inputs, *(f"e_{n}" for n in self.plant.tracked_names)}
+        extra = [n for n in recorded if n not in states and n not in engine]
+        return ((*(Signal(n, declared_unit(self.plant, n), "state") for n in states),
+                 *(Signal(n, declared_unit(self.plant, n), "recorded") for n in extra)),
+                tuple(Signal(n, declared_unit(self.plant, n), "input", limits.get(n)) for n in inputs))
 
     def plant_record(self, s: State, t: Array, u: Array) -> dict[str, Array]:
         """The recorded signals that do not need the controller: time, plant, reference, errors e_*, inputs."""

@@ -15,7 +15,7 @@ import jax.numpy as jnp
 
 from neurotrack.plants.capabilities import Unicycle
 from neurotrack.references.base import RefView
-from neurotrack.signals import MIXED, Signal
+from neurotrack.signals import MIXED, Signal, declared_unit
 from neurotrack.tasks.desired import desired_motion
 from neurotrack.tasks.joint_space import joint_lyapunov, reference_velocity
 from neurotrack.tasks.kanayama import kanayama_commanded, kanayama_lyapunov
@@ -44,8 +44,7 @@ def task_name(model: object) -> str:
 def error_signals(model: object, prefix: str = "e") -> tuple[Signal, ...]:
     """The declared task error e1, e2, ... (``Demands.error``): one per coordinate of the model, in its unit —
     Kanayama's e_p = T(θ)(q_r − q) is (m, m, rad) in the robot frame, the joint task's q_d − q the coordinates'."""
-    table = model.signals()  # type: ignore[attr-defined]
-    return tuple(Signal(f"{prefix}{i + 1}", table.unit(n), "controller")
+    return tuple(Signal(f"{prefix}{i + 1}", declared_unit(model, n), "controller")
                  for i, n in enumerate(model.coordinate_names))  # type: ignore[attr-defined]
 
 

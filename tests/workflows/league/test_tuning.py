@@ -164,7 +164,11 @@ def test_the_shipped_tuned_gains_cover_every_pair_and_are_current():
     """The tuned gains that ship were tuned on the pairs as they are now (else: rerun the command in its meta)."""
     meta, tuned = shipped_tuned()
     assert meta["command"].startswith("neurotrack league") and "--tune" in meta["command"] and meta["commit"]
-    current = {e.name: doc_key(e.doc) for e in entrants()}
+    from neurotrack.registry import kinds, lookup
+
+    # the bundled laws (a test may have registered a law of its own in this process)
+    bundled = [k for k in kinds("controller") if lookup("controller", k).__module__.startswith("neurotrack.")]
+    current = {e.name: doc_key(e.doc) for e in entrants(controllers=bundled)}
     assert set(tuned) == set(current), "a pair without tuned gains: rerun " + meta["command"]
     stale = sorted(k for k, t in tuned.items() if t.doc_key != current[k])
     assert not stale, f"tuned on another document of the pair: {stale}; rerun {meta['command']}"

@@ -5,13 +5,13 @@ package (``neurotrack/workflows/league/tuned.toml``), which the league runs by d
     command = "neurotrack league --tune --budget 32 --seeds 3 --out DIR"
     commit = "abc1234"              # the commit that made it (``git describe --always --dirty``), when known
     objective = "..."                # ``tuning.OBJECTIVE``
-    [pairs."pid@two-link-arm"]
+    [pairs."pid@mecanum"]
     doc_key = "…"                    # SHA-256 of the shipped document it was tuned from: a changed pair is stale
     training_shipped = 0.0067        # the training objective at the shipped gains, and at the tuned ones
     training_tuned = 0.00054
     trials = 32
     ...
-    [pairs."pid@two-link-arm".gains]
+    [pairs."pid@mecanum".gains]
     "controller.gains.Kp" = 68.5
 
 A pair's tuned gains apply only to the document they were tuned on (``doc_key``): a pair whose shipped gains or
