@@ -321,3 +321,23 @@ def test_limit_keys_are_what_saturate_reads(kind):
             reads.add(f.name)
     assert reads == set(cls.limit_keys), kind
     assert bool(cls.limit_keys) == bool(plant.input_limits()), kind
+
+
+def test_a_replay_hands_the_encoders_what_the_log_says():
+    """``with_measured_actuator_rates`` is the inverse of ``measured_actuator_rates``: a logged run's speeds,
+    put into a measurement, are what a per-actuator law reads (the firmware replay, workflows/explog)."""
+    import numpy as np
+
+    from neurotrack.description import build
+    from neurotrack.registry import kinds, lookup
+
+    for kind in kinds("plant"):
+        cls = lookup("plant", kind)
+        if not getattr(cls, "actuator_names", ()):
+            continue
+        plant = build(cls, {}, "plant")
+        y = plant.measure(plant.initial_state())
+        rates = np.arange(1.0, len(cls.actuator_names) + 1.0)
+        y2 = plant.with_measured_actuator_rates(y, rates)
+        np.testing.assert_array_equal(plant.measured_actuator_rates(y2), rates)
+        assert set(y2) == set(y)

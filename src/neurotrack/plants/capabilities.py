@@ -261,6 +261,11 @@ class MotorDriven:
         plant's motion."""
         raise NotImplementedError
 
+    def with_measured_actuator_rates(self, y: dict[str, Array], rates: Array) -> dict[str, Array]:
+        """The measurement ``y`` with the encoders reading ``rates`` (the inverse of ``measured_actuator_rates``:
+        what a replay of a logged run hands a per-actuator law)."""
+        raise NotImplementedError
+
     @property
     def n_actuators(self) -> int:
         """The number of motors whose speed is measured (0: none)."""

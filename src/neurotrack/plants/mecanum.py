@@ -298,6 +298,9 @@ class Mecanum(Mechanical, Nonholonomic, MotorDriven, Plant):
         """The wheel encoders' φ̇."""
         return y["wheel_rates"]
 
+    def with_measured_actuator_rates(self, y: dict[str, Array], rates: Array) -> dict[str, Array]:
+        return {**y, "wheel_rates": rates}
+
     def coordinates(self, x: Array) -> tuple[Array, Array]:
         return x[:3], x[3:6]
 

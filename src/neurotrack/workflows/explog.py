@@ -272,7 +272,7 @@ def replay_controller(loop: Any, log: ExperimentLog) -> np.ndarray:
 
     def one(c: Any, row: tuple[jax.Array, jax.Array]) -> tuple[Any, jax.Array]:
         t, w = row
-        u, cdot, signals = ctrl.step(c, {**y0, "wheel_rates": w}, RefView(ref, z, t))
+        u, cdot, signals = ctrl.step(c, plant.with_measured_actuator_rates(y0, w), RefView(ref, z, t))
         return ctrl.update(c, cdot, T), jnp.stack([signals[f"pwm{i}"] for i in WHEELS])
 
     _, pwm = jax.lax.scan(one, ctrl.initial_state(y0), (jnp.asarray(log.t), jnp.asarray(log.speeds)))
