@@ -8,6 +8,7 @@ from neurotrack.results.result import Result
 from neurotrack.scenarios.loader import Scenario, load_scenario
 from neurotrack.sim.budget import runs_that_fit
 from neurotrack.sim.simulate import simulate, simulate_batch, stack
+from neurotrack.sim.structure import program_signature
 
 
 def run_scenario(scenario: Scenario | str, overrides: list[str] | list[tuple[str, Any]] | None = None) -> Result:
@@ -28,3 +29,16 @@ def run_batch(scenarios: list[Scenario]) -> list[Result]:
         raw = simulate_batch(stack([sc.loop for sc in padded]))
         results += [Result.from_raw(raw, sc, index=i) for i, sc in enumerate(part)]
     return results
+
+
+def run_by_structure(scenarios: list[Scenario]) -> list[Result]:
+    """Run scenarios of possibly different compiled structures: one ``run_batch`` per structure, the Results in
+    the order of ``scenarios``."""
+    by_sig: dict[str, list[int]] = {}
+    for i, sc in enumerate(scenarios):
+        by_sig.setdefault(repr(program_signature(sc.loop)), []).append(i)
+    out: list[Result | None] = [None] * len(scenarios)
+    for idx in by_sig.values():
+        for i, r in zip(idx, run_batch([scenarios[i] for i in idx]), strict=True):
+            out[i] = r
+    return [r for r in out if r is not None]

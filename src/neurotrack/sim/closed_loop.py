@@ -185,12 +185,12 @@ class ClosedLoop:
         lyapunov = (Signal("lyapunov", MIXED, "lyapunov"),
                     *((Signal("lyapunov_dot", MIXED, "lyapunov", of="lyapunov"),)
                       if self.sim.lyapunov_rate and self.sim.mode != "sampled" else ()))
-        others = (*self.reference.declared_signals(), *self.controller.declared_signals())
+        reference, controller = self.reference.declared_signals(), self.controller.declared_signals()
         if recorded is not None:   # what the reference and the controller declare is theirs, not the plant's
-            names = {s.name for s in others}
+            names = {s.name for s in (*reference, *controller)}
             plant = tuple(s for s in plant if s.name not in names)
-        return Columns((Signal("t", "s", "time"), *plant, *self.reference.declared_signals(), *errors, *inputs,
-                        *self.controller.declared_signals(), *lyapunov), plant=self.plant)
+        return Columns((Signal("t", "s", "time"), *plant, *reference, *errors, *inputs, *controller, *lyapunov),
+                       plant=self.plant)
 
     def _plant_columns(self, recorded: Any) -> tuple[tuple[Signal, ...], tuple[Signal, ...]]:
         """The plant's states and records and its inputs, from the names a run recorded and the units the plant

@@ -12,14 +12,22 @@ import pytest
 
 from neurotrack.workflows.league import LeagueSpec, run_league
 from neurotrack.workflows.league.catalog import shipped
-from neurotrack.workflows.league.cells import placed
+from neurotrack.workflows.league.cells import cell_overrides, cell_rng, placed
 from neurotrack.workflows.league.entrants import entrants
 from neurotrack.workflows.league.outputs import fmt_interval, markdown, tuned_against_shipped
 from neurotrack.workflows.league.plan import plan, with_tuned
 from neurotrack.workflows.league.space import overrides, search_space
 from neurotrack.workflows.league.stats import cell_table, headline
 from neurotrack.workflows.league.tuned import from_toml, shipped_tuned, to_toml
-from neurotrack.workflows.league.tuning import TRAINING_SEED, Tuned, TuneJob, doc_key, score, tune_pair
+from neurotrack.workflows.league.tuning import (
+    TRAINING_CONDITIONS,
+    Tuned,
+    TuneJob,
+    doc_key,
+    score,
+    training_cells,
+    tune_pair,
+)
 
 
 def _base(plant: str, law: str):
@@ -90,7 +98,12 @@ def test_a_study_starts_at_the_shipped_gains_and_ends_no_worse_on_its_training_s
     # the same job gives the same study (seeded), and its key changes with what it depends on
     job = TuneJob(e, shipped(), budget=5, seeds=1, seed=0)
     assert job.key == t.key and TuneJob(e, shipped(), budget=6, seeds=1, seed=0).key != t.key
-    assert TRAINING_SEED >= 2**31 - 1
+    # the training draws are a stream of their own: not the league's cells of the same seeds
+    cat = shipped()
+    _, train, base, peaks = training_cells(job)
+    league = [cell_overrides(e, base, cat.conditions[c], cat.seeded, peaks, cell_rng(0, e, "paper", c, 0))[0]
+              for c in TRAINING_CONDITIONS]
+    assert train[0] != league[0] and train[job.seeds] != league[1]
 
 
 def test_a_tuned_gains_file_round_trips(study):

@@ -12,9 +12,8 @@ from __future__ import annotations
 import numpy as np
 
 from neurotrack.registry import kinds, lookup
-from neurotrack.results.runner import run_batch
+from neurotrack.results.runner import run_by_structure
 from neurotrack.scenarios.loader import Scenario, apply_overrides, build_scenario
-from neurotrack.services.validate import signature
 from neurotrack.workflows.league.cells import Peaks
 from neurotrack.workflows.league.entrants import Entrant
 
@@ -29,14 +28,7 @@ def nominal_peaks(entrant: Entrant, docs: list[dict]) -> list[Peaks]:
     references of one compiled structure run as one batch."""
     scs = [build_scenario(apply_overrides(doc, [("controller.kind", oracle_kind())]),
                           source=f"{entrant.scenario} (nominal peaks)") for doc in docs]
-    by_sig: dict[str, list[int]] = {}
-    for i, sc in enumerate(scs):
-        by_sig.setdefault(repr(signature(sc)), []).append(i)
-    out: list[Peaks | None] = [None] * len(scs)
-    for idx in by_sig.values():
-        for i, r in zip(idx, run_batch([scs[i] for i in idx]), strict=True):
-            out[i] = peaks_of(scs[i], r)
-    return [p for p in out if p is not None]
+    return [peaks_of(sc, r) for sc, r in zip(scs, run_by_structure(scs), strict=True)]
 
 
 def peaks_of(sc: Scenario, result) -> Peaks:  # noqa: ANN001 - a Result

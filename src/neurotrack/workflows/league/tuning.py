@@ -33,8 +33,7 @@ from typing import Any
 import numpy as np
 
 from neurotrack.results.result_set import result_row
-from neurotrack.results.runner import run_batch
-from neurotrack.services.validate import signature
+from neurotrack.results.runner import run_by_structure
 from neurotrack.workflows.league.catalog import PAPER, Catalog
 from neurotrack.workflows.league.cells import Peaks, cell_overrides, cell_rng, cell_scenario, placed
 from neurotrack.workflows.league.entrants import Entrant
@@ -138,13 +137,7 @@ def evaluate(doc: dict[str, Any], cells: list[list[tuple[str, Any]]], space: lis
     """The objective of each candidate (log10-factors by key) over the training cells, all runs as batches by
     compiled structure (one, as a rule: gains are traced values)."""
     scs = [cell_scenario(doc, [*pairs, *overrides(space, z)], where) for z in candidates for pairs in cells]
-    by_sig: dict[str, list[int]] = {}
-    for i, sc in enumerate(scs):
-        by_sig.setdefault(repr(signature(sc)), []).append(i)
-    scores = np.full(len(scs), math.inf)
-    for idx in by_sig.values():
-        for i, r in zip(idx, run_batch([scs[i] for i in idx]), strict=True):
-            scores[i] = score(r, coordinates, limit)
+    scores = np.array([score(r, coordinates, limit) for r in run_by_structure(scs)])
     per = scores.reshape(len(candidates), len(cells))
     return [float(np.mean(p)) if np.all(np.isfinite(p)) else math.inf for p in per]
 
