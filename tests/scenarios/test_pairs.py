@@ -82,15 +82,13 @@ def test_the_refusal_names_the_capability() -> None:
 
 
 # Valid pairs whose law, with its paper's defaults, does not survive the plant: results, kept in sight
-# (strict: the mark fails the day the pair runs).
-# - TLNAC's Γ_W = Γ_V = 1500 (the Mecanum robot's) diverge on the pendulum at 3.6 s; Γ_W = Γ_V = 10 tracks
-#   it to 5 mm steady RMS, the network off to 9 cm.
-# - The DNN indirect law inverts its network, u = (W_g S')⁻¹(…), from w_g(0) = 0.01 (the paper's): on the
-#   arm, whose ν̇ also depends on q (gravity) the network does not see, it asks for thousands of N m at once
-#   and diverges at 0.01 s (w_g(0) = 0.3 with λ = 20 tracks it to 7 cm); on the pendulum it diverges at
-#   3.6 s, and at 3.8 s with those settings.
-DIVERGES_WITH_PAPER_DEFAULTS = {("tlnac", "double-pendulum"), ("dnn-indirect", "double-pendulum"),
-                                ("dnn-indirect", "two-link-arm")}
+# (strict: the mark fails the day the pair runs). None since the plants have their default torque limits
+# (±98 / ±49 N m on the pendulum, ±265 / ±113 N m on the arm): the three that diverged on the unlimited plants
+# are held by the saturation. TLNAC's Γ_W = Γ_V = 1500 (the Mecanum robot's) diverged on the pendulum at 3.6 s
+# and now tracks it to 0.05 mrad steady RMS; the DNN indirect law, whose u = (W_g S')⁻¹(…) from w_g(0) = 0.01
+# asked thousands of N m at once, diverged on the arm at 0.01 s and on the pendulum at 3.6 s, and now tracks
+# them to 23 and 25 mrad (q1, 20 s; the elbow at its limit 1.4 and 2.8 % of the run).
+DIVERGES_WITH_PAPER_DEFAULTS: set[tuple[str, str]] = set()
 
 
 def marked(pair):

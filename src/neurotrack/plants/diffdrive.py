@@ -20,6 +20,7 @@ from neurotrack.plants.capabilities import Mechanical, Unicycle
 from neurotrack.plants.drawing import MobileBody
 from neurotrack.plants.friction import viscous_coulomb
 from neurotrack.plants.message_layout import MessageLayout
+from neurotrack.plants.torque_limits import TorqueLimited, torque_limit_param
 from neurotrack.registry import register
 from neurotrack.tasks.unicycle import pose_rate
 
@@ -48,7 +49,7 @@ def input_matrix_inv(wheel_radius: Array, half_axle: Array) -> Array:
 
 @register("plant", "diffdrive")
 @system
-class DiffDrive(Mechanical, Unicycle, Plant):
+class DiffDrive(TorqueLimited, Mechanical, Unicycle, Plant):
     """Reduced dynamics of a differential-drive robot with friction and a bounded disturbance."""
 
     mass: float = param(10.0, check="positive", doc="m, kg (Fierro & Lewis' robot)")
@@ -62,6 +63,7 @@ class DiffDrive(Mechanical, Unicycle, Plant):
     disturbance_freq: float = param(0.5, check="nonneg", doc="rad/s")
     pose0: Array = param((5.0, -1.5, 0.0), shape=(3,), doc="initial pose (x, y, θ)")
     nu0: Array = param((0.0, 0.0), shape=(2,), doc="initial body velocities (v, ω)")
+    torque_limit: Array = torque_limit_param(2, "N m")
 
     state_names = ("x", "y", "theta", "v", "omega")
     input_names = ("tau_r", "tau_l")
@@ -77,7 +79,8 @@ class DiffDrive(Mechanical, Unicycle, Plant):
     input_model_keys = ("wheel_radius", "half_axle")  # what B̄⁻¹ reads: a law's model of the robot
     uncertain_keys = {
         "mass": ("mass",), "inertia": ("inertia",), "viscous": ("friction_viscous",),
-        "coulomb": ("friction_coulomb",), "disturbance": ("disturbance_amp",), "initial": ("pose0",)}
+        "coulomb": ("friction_coulomb",), "disturbance": ("disturbance_amp",), "limit": ("torque_limit",),
+        "initial": ("pose0",)}
     theta_keys = ("mass", "inertia", "friction_viscous", "friction_coulomb", "coulomb_eps")  # what θ, F̄ read
     identifier_defaults = {"network": {"lam": [0.5, 1.0]}, "gains": {"alpha1": 4.0, "alpha2": 3.0},  # dnn-identifier
                            "excitation": {"amplitude": [8.0, 3.0], "f_min": 0.2, "f_max": 2.0}}

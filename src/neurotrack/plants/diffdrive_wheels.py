@@ -25,6 +25,7 @@ from neurotrack.plants.base import Plant
 from neurotrack.plants.capabilities import Mechanical, Unicycle
 from neurotrack.plants.drawing import MobileBody
 from neurotrack.plants.message_layout import MessageLayout
+from neurotrack.plants.torque_limits import TorqueLimited, torque_limit_param
 from neurotrack.registry import register
 from neurotrack.tasks.lyapunov_sinc import wheel_speeds
 from neurotrack.tasks.unicycle import pose_rate
@@ -69,7 +70,7 @@ def regressor(wdot: Array, w: Array, theta_dot: Array) -> Array:
 
 @register("plant", "diffdrive-wheels")
 @system
-class DiffDriveWheels(Mechanical, Unicycle, Plant):
+class DiffDriveWheels(TorqueLimited, Mechanical, Unicycle, Plant):
     """Fukao's wheel-space dynamics with the CoM a distance d ahead of the axle, plus d(t) on the wheels."""
 
     wheel_radius: float = param(0.15, check="positive", doc="r, m")
@@ -84,6 +85,7 @@ class DiffDriveWheels(Mechanical, Unicycle, Plant):
     disturbance_freq: float = param(0.25, check="nonneg", doc="d(t) = (a_R sin ft, a_L cos ft), rad/s")
     pose0: Array = param((0.0, 0.5, 0.0), shape=(3,), doc="initial pose (x, y, θ)")
     w0: Array = param((0.0, 0.0), shape=(2,), doc="initial wheel rates (ω_R, ω_L), rad/s")
+    torque_limit: Array = torque_limit_param(2, "N m")
 
     state_names = ("x", "y", "theta", "w_right", "w_left")
     input_names = ("tau_r", "tau_l")
@@ -98,7 +100,8 @@ class DiffDriveWheels(Mechanical, Unicycle, Plant):
     full_input_rank = True  # B = I on the wheel rates
     uncertain_keys = {
         "mass": ("mass_platform", "mass_wheel"), "inertia": ("inertia_platform", "inertia_wheel", "inertia_motor"),
-        "disturbance": ("disturbance_amp",), "initial": ("pose0",)}  # no friction in Fukao's model
+        "disturbance": ("disturbance_amp",), "limit": ("torque_limit",),
+        "initial": ("pose0",)}  # no friction in Fukao's model
     theta_keys = ("wheel_radius", "half_axle", "com_offset", "mass_platform", "mass_wheel", "inertia_platform",
                   "inertia_wheel", "inertia_motor")  # what p of eq. (4) and θ̇ read
     twist_keys = ("wheel_radius", "half_axle")  # what (v, ω) ↔ (ω_R, ω_L) reads

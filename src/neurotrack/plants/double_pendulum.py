@@ -25,6 +25,7 @@ from neurotrack.plants.base import Plant
 from neurotrack.plants.capabilities import Mechanical
 from neurotrack.plants.drawing import DOWN, Linkage
 from neurotrack.plants.message_layout import BOTH, MessageLayout
+from neurotrack.plants.torque_limits import TorqueLimited, torque_limit_param
 from neurotrack.registry import register
 
 Array = jax.Array
@@ -32,7 +33,7 @@ Array = jax.Array
 
 @register("plant", "double-pendulum")
 @system
-class DoublePendulum(Mechanical, Plant):
+class DoublePendulum(TorqueLimited, Mechanical, Plant):
     """The chaotic double pendulum of Pérez et al. 2013 with torques on both joints."""
 
     m1: float = param(1.0, check="positive", doc="kg (not given in the paper)")
@@ -46,6 +47,7 @@ class DoublePendulum(Mechanical, Plant):
     disturbance_phase: Array = param((0.0, 1.0), shape=(2,), doc="φ, rad")
     q0: Array = param((0.0, 0.0), shape=(2,), doc="initial angles, rad")
     dq0: Array = param((0.0, 0.0), shape=(2,), doc="initial rates, rad/s")
+    torque_limit: Array = torque_limit_param(2, "N m")
 
     state_names = ("q1", "q2", "dq1", "dq2")
     input_names = ("tau1", "tau2")
@@ -60,7 +62,7 @@ class DoublePendulum(Mechanical, Plant):
                             "gravity_2": "N m", "viscous_1": "N m s", "viscous_2": "N m s"}
     uncertain_keys = {
         "mass": ("m1", "m2"), "gravity": ("g",), "viscous": ("friction",), "disturbance": ("disturbance_amp",),
-        "initial": ("q0",)}  # point masses; no Coulomb friction in the model
+        "limit": ("torque_limit",), "initial": ("q0",)}  # point masses; no Coulomb friction in the model
     theta_keys = ("m1", "m2", "l1", "l2", "g", "friction")  # the fields θ is made of
     identifier_defaults = {"network": {"lam": 20.0}, "gains": {"eta": 50.0},  # dnn-identifier
                            "excitation": {"amplitude": [2.0, 1.0], "f_min": 0.05, "f_max": 2.0}}

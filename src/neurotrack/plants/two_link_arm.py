@@ -35,8 +35,6 @@ against the book.
 
 from __future__ import annotations
 
-import math
-
 import jax
 import jax.numpy as jnp
 
@@ -48,6 +46,7 @@ from neurotrack.plants.capabilities import Mechanical
 from neurotrack.plants.drawing import HORIZONTAL, Linkage
 from neurotrack.plants.friction import viscous_coulomb
 from neurotrack.plants.message_layout import BOTH, MessageLayout
+from neurotrack.plants.torque_limits import TorqueLimited, torque_limit_param
 from neurotrack.registry import register
 
 Array = jax.Array
@@ -63,7 +62,7 @@ def _mass_matrix(theta: Array, q: Array) -> Array:
 
 @register("plant", "two-link-arm")
 @system
-class TwoLinkArm(Mechanical, Plant):
+class TwoLinkArm(TorqueLimited, Mechanical, Plant):
     """Lewis's two-link planar arm (point masses at the tips) with joint torques, friction, disturbance."""
 
     m1: float = param(0.8, check="positive", doc="mass at the tip of link 1, kg (Lewis et al.)")
@@ -78,8 +77,7 @@ class TwoLinkArm(Mechanical, Plant):
     coulomb_eps: float = param(0.01, check="positive", doc="ε of c tanh(q̇/ε), rad/s")
     disturbance_amp: Array = param((0.0, 0.0), shape=(2,), doc="amp of τ_d = amp ⊙ (sin ωt, cos ωt), N m")
     disturbance_freq: float = param(1.0, check="nonneg", doc="ω of τ_d, rad/s")
-    torque_limit: Array = param((math.inf, math.inf), shape=(2,), check="positive", allow_inf=True,
-                                doc="|τ_i| ≤ limit_i, N m (inf: no limit)")
+    torque_limit: Array = torque_limit_param(2, "N m")
     q0: Array = param((0.5, 0.0), shape=(2,), doc="initial angles (q1 from the horizontal, q2 relative), rad")
     dq0: Array = param((0.0, 0.0), shape=(2,), doc="initial rates, rad/s")
 
@@ -87,15 +85,10 @@ class TwoLinkArm(Mechanical, Plant):
     input_names = ("tau1", "tau2")
     units = {"q1": "rad", "q2": "rad", "dq1": "rad/s", "dq2": "rad/s", "tau1": "N m", "tau2": "N m"}
 
-    limit_keys = ("torque_limit",)
     uncertain_keys = {
         "mass": ("m1", "m2"), "gravity": ("g",), "viscous": ("friction_viscous",),
         "coulomb": ("friction_coulomb",), "disturbance": ("disturbance_amp",), "limit": ("torque_limit",),
         "initial": ("q0",)}  # point masses: the inertia moves with the masses
-
-    def input_limits(self) -> dict[str, tuple[float, float]]:
-        limit = [float(v) for v in self.torque_limit]
-        return {n: (-limit[i], limit[i]) for i, n in enumerate(self.input_names)}
 
     tracked_names = ("q1", "q2", "dq1", "dq2")
     reference_keys = ("q", "dq")
@@ -191,10 +184,6 @@ class TwoLinkArm(Mechanical, Plant):
         theta = self.base_parameters()
         force = u - self.disturbance(t) - self.inverse_dynamics(q, dq, jnp.zeros(2), theta)
         return jnp.concatenate([dq, solve2(_mass_matrix(theta, q), force)])
-
-    def saturate(self, u: Array) -> Array:
-        limit = jnp.asarray(self.torque_limit)
-        return jnp.clip(u, -limit, limit)
 
     def tracking_errors(self, x: Array, ref: dict[str, Array]) -> dict[str, Array]:
         e = jnp.concatenate([ref["q"], ref["dq"]]) - x
