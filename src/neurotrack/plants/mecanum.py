@@ -24,6 +24,19 @@ drives faster than its duty "wants" neither brakes nor drives: the back-EMF damp
 The current is the exact period average of the piecewise-exponential armature current in periodic
 steady state; τ = K_a r_e R Eᵀ i(u, φ̇) − R Eᵀ(r_e² k_v φ̇) replaces (K_a r_e/R_a) R Eᵀ u − D ξ̇.
 
+``identified`` puts the per-wheel motors identified from the robot's log (``scripts/identify_motors.py``,
+``workflows.motor_fit``) in place of eq. (2): wheel i is a first-order speed servo of gain K_i (rad/s per V above
+a dead zone u0_i), time constant T_i and Coulomb friction C_i (rad/s), realised as a shaft torque on the rigid
+body so that the wheels stay coupled through it,
+
+    τ_w,i = d_i (K_i dz(u_i) − φ̇_i − C_i tanh(φ̇_i/ε)),   d_i = J_i/T_i,   dz(u) = sign(u)·max(|u| − u0_i, 0),
+
+J_i = 1/(E M⁻¹ Eᵀ)_ii the inertia wheel i's torque sees with the other wheels free (body, wheels and rotors).
+A wheel driven alone then obeys T_i φ̈_i = K_i dz(u_i) − φ̇_i − C_i sign φ̇_i: the fitted model. The fit holds the
+wheel's whole friction, so the identified variant sets friction_viscous and friction_coulomb to 0; with
+K_i = (K_a r_e/R_a)/d, T_i = J_i/d, d = r_e²(K_a K_b/R_a + k_v), u0 = C = 0 it is the linear drive (the defaults,
+rounded). τ = R Eᵀ τ_w replaces (K_a r_e/R_a) R Eᵀ u − D ξ̇; the controllers' model keeps eq. (3).
+
 Masses and inertias of the Nexus are not published; the defaults are assumptions:
 m1 = 2.5 kg, m2 = 0.3 kg, J1 = 0.04 kg m², J2 = ½ m2 r², J3 = ¼ m2 r² + m2 (0.04 m)²/12. Geometry
 (r, l1, l2) is the firmware's; the motor is the Faulhaber 2342-012CR with a 64:1 gearbox.
@@ -107,8 +120,17 @@ class Mecanum(Mechanical, Nonholonomic, MotorDriven, Plant):
                                 doc="floor/roller scrub on body-frame (v_x, v_y, θ̇): N s/m, N s/m, N m s")
     disturbance_amp: Array = param((0.0, 0.0, 0.0), shape=(3,), doc="δ_ext amplitude on (x, y, θ): N, N, N m")
     disturbance_freq: float = param(0.5, check="nonneg", doc="δ_ext = amp ⊙ (sin ωt, cos ωt, sin ωt), rad/s")
-    drive: str = option("linear", choices=("linear", "fast-decay"),
-                        doc="armature voltage = u (eq. 2), or a fast-decay PWM bridge (log hypothesis)")
+    drive: str = option("linear", choices=("linear", "fast-decay", "identified"),
+                        doc="armature voltage = u (eq. 2), a fast-decay PWM bridge (log hypothesis), or the "
+                            "per-wheel motors identified from the log (motor_* keys)")
+    motor_gain: Array = param((1.0545, 1.0545, 1.0545, 1.0545), shape=(4,), check="positive",
+                              doc="identified drive: K_i, steady wheel speed per volt above the dead zone, rad/s/V")
+    motor_time_constant: Array = param((0.0134, 0.0134, 0.0134, 0.0134), shape=(4,), check="positive",
+                                       doc="identified drive: T_i, a wheel's time constant driven alone, s")
+    motor_dead_zone: Array = param((0.0, 0.0, 0.0, 0.0), shape=(4,), check="nonneg",
+                                   doc="identified drive: u0_i, voltage dead zone, V")
+    motor_coulomb: Array = param((0.0, 0.0, 0.0, 0.0), shape=(4,), check="nonneg",
+                                 doc="identified drive: C_i, Coulomb friction as the steady speed it costs, rad/s")
     L_a: float = param(65e-6, check="positive", doc="armature inductance, H (fast-decay drive only)")
     pwm_frequency: float = param(31250.0, check="positive", doc="PWM frequency, Hz (firmware: 31.25 kHz)")
     pose0: Array = param((0.0, 1.0, 0.0), shape=(3,), doc="ξ(0) = (x, y, θ): m, m, rad")
@@ -215,11 +237,26 @@ class Mecanum(Mechanical, Nonholonomic, MotorDriven, Plant):
             return (u - emf) / self.R_a
         return fast_decay_current(u, emf, self.supply, self.R_a, self.L_a, 1.0 / self.pwm_frequency)
 
+    def wheel_inertia(self) -> Array:
+        """J_i = 1/(E M⁻¹ Eᵀ)_ii: the inertia a torque on wheel i alone sees (the others free), kg m²."""
+        E = self.jacobian()
+        return 1.0 / jnp.sum(E * solve3(self.mass_matrix(), E.T).T, axis=1)
+
+    def identified_torque(self, u: Array, phi_dot: Array) -> Array:
+        """τ_w = d (K dz(u) − φ̇ − C tanh(φ̇/ε)), d = J/T: the identified first-order wheels (drive = identified)."""
+        u0 = jnp.asarray(self.motor_dead_zone)
+        dz = jnp.sign(u) * jnp.maximum(jnp.abs(u) - u0, 0.0)
+        d = self.wheel_inertia() / jnp.asarray(self.motor_time_constant)
+        coulomb = jnp.asarray(self.motor_coulomb) * jnp.tanh(phi_dot / self.coulomb_eps)
+        return d * (jnp.asarray(self.motor_gain) * dz - phi_dot - coulomb)
+
     def drive_force(self, x: Array, u: Array) -> Array:
         """τ − D ξ̇ of eq. (3): what the motors put on the body, back-EMF and rotor friction included."""
         phi_dot = self.wheel_rates(x)
         if self.drive == "linear":  # eq. (3) as written
             return self.generalized_force(x[2], u) - mm(self.damping(), x[3:6])
+        if self.drive == "identified":
+            return mm(rotation(x[2]), mm(self.jacobian().T, self.identified_torque(u, phi_dot)))
         shaft = (self.K_a * self.gear_ratio * self.armature_current(u, phi_dot)
                  - self.gear_ratio**2 * self.k_v * phi_dot)
         return mm(rotation(x[2]), mm(self.jacobian().T, shaft))
