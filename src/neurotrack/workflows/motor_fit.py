@@ -122,8 +122,8 @@ def fit_motor(w: np.ndarray, p: np.ndarray, dt: float, p0_max: float | None = No
 
 
 def excitation(w: np.ndarray, p: np.ndarray, skip: int = 0) -> dict[str, float]:
-    """How much the data can tell: PWM and speed spread, their correlation (closed-loop collinearity), and the
-    share of samples below the fitted-independent floor (p = 0) or at the limits (p = 0 or 254), from ``skip``."""
+    """How much the data can tell, from sample ``skip`` on: PWM and speed spread, the correlation of ω_k and p_k
+    (closed-loop collinearity of the two regressors) and the share of samples at the PWM limits (0 or 254)."""
     w, p = np.asarray(w, float)[skip:], np.asarray(p, float)[skip:]
     return {"pwm_std": float(p.std()), "pwm_range": float(np.ptp(p)), "speed_std": float(w.std()),
             "corr_speed_pwm": float(np.corrcoef(w[:-1], p[:-1])[0, 1]),
@@ -136,7 +136,8 @@ def excitation(w: np.ndarray, p: np.ndarray, skip: int = 0) -> dict[str, float]:
 # wheels 1 and 4 at 5.8 rad/s on ≈ 30). ``fit_in_plant`` therefore fits the same four first-order motors (gain,
 # time constant, dead zone, Coulomb) as the Mecanum plant's ``drive = "identified"`` inside the rigid body, driven
 # by the logged PWM: output-error least squares (scipy.optimize.least_squares, Jacobian by jax.jacfwd) on the
-# period-mean wheel speeds, the dead zone (one for the four wheels, in counts) by a 1-D search.
+# period-mean wheel speeds, each wheel's dead zone (counts) by a 1-D search. Run it with jax_enable_x64 (the
+# scripts and tests do): the fitted values are pinned to 4 significant digits.
 
 FIT_KEYS = ("motor_gain", "motor_time_constant", "motor_coulomb")
 BOUNDS = {"motor_gain": (0.05, 20.0), "motor_time_constant": (1e-3, 2.0), "motor_coulomb": (0.0, 20.0)}
