@@ -158,7 +158,7 @@ def _coerce(value: Any, f: dataclasses.Field, hint: Any, where: str) -> Any:
         if meta.get("choices") and value not in meta["choices"]:
             raise ConfigError(f"{where}: {value!r} is not one of {', '.join(meta['choices'])}")
         return value
-    if value == "none" and meta.get("allow_inf"):  # "no limit" in words: +inf (every element of a fixed shape)
+    if isinstance(value, str) and value == "none" and meta.get("allow_inf"):  # "no limit" in words: +inf
         shape = meta.get("shape")
         return np.full(shape, np.inf) if shape and min(shape) > 0 else np.inf
     if hint is float:

@@ -28,8 +28,9 @@ def test_roles_name_real_parameters_of_the_right_shape(kind):
     assert set(roles) <= set(ROLES)
     for role, keys in roles.items():
         assert keys and set(keys) <= fields, (role, keys)
-    if "disturbance" in roles:  # one amplitude per force coordinate
-        assert np.shape(getattr(plant, roles["disturbance"][0])) == (plant.n_velocities,)
+    for role in ("disturbance", "step"):  # one amplitude per force coordinate
+        if role in roles:
+            assert np.shape(getattr(plant, roles[role][0])) == (plant.n_velocities,), role
     if "initial" in roles:      # the initial coordinates
         assert np.shape(getattr(plant, roles["initial"][0])) == (len(plant.coordinate_names),)
     if "limit" in roles:        # what input_limits reads

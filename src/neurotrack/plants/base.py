@@ -32,7 +32,8 @@ class Plant:
     # the parameters each kind of uncertainty moves (``neurotrack league``'s conditions are written in these roles,
     # so that "payload" or "friction ×3" means the same on every plant): "mass", "inertia", "gravity",
     # "viscous", "coulomb" (friction coefficients), "disturbance" (the amplitude of the plant's own sinusoidal
-    # disturbance, one entry per force coordinate), "limit" (actuator limits, in input units), "initial" (the
+    # disturbance, one entry per force coordinate), "step" (a step disturbance's amplitude, the same shape:
+    # ``plants.step_disturbance``), "limit" (actuator limits, in input units), "initial" (the
     # initial coordinates, one entry per coordinate). A role a plant lacks is absent: the league says so.
     uncertain_keys: ClassVar[dict[str, tuple[str, ...]]] = {}
 

@@ -20,6 +20,7 @@ from neurotrack.plants.capabilities import Mechanical, Unicycle
 from neurotrack.plants.drawing import MobileBody
 from neurotrack.plants.friction import viscous_coulomb
 from neurotrack.plants.message_layout import MessageLayout
+from neurotrack.plants.step_disturbance import step, step_param, step_time_param
 from neurotrack.plants.torque_limits import TorqueLimited, torque_limit_param
 from neurotrack.registry import register
 from neurotrack.tasks.unicycle import pose_rate
@@ -61,6 +62,8 @@ class DiffDrive(TorqueLimited, Mechanical, Unicycle, Plant):
     coulomb_eps: float = param(0.01, check="positive", doc="tanh smoothing of Coulomb friction")
     disturbance_amp: Array = param((0.2, 0.1), shape=(2,), doc="τ̄_d amplitude on (force, moment)")
     disturbance_freq: float = param(0.5, check="nonneg", doc="rad/s")
+    disturbance_step: Array = step_param(2, "on (force, moment): N, N m")
+    disturbance_step_time: float = step_time_param()
     pose0: Array = param((5.0, -1.5, 0.0), shape=(3,), doc="initial pose (x, y, θ)")
     nu0: Array = param((0.0, 0.0), shape=(2,), doc="initial body velocities (v, ω)")
     torque_limit: Array = torque_limit_param(2, "N m")
@@ -79,7 +82,8 @@ class DiffDrive(TorqueLimited, Mechanical, Unicycle, Plant):
     input_model_keys = ("wheel_radius", "half_axle")  # what B̄⁻¹ reads: a law's model of the robot
     uncertain_keys = {
         "mass": ("mass",), "inertia": ("inertia",), "viscous": ("friction_viscous",),
-        "coulomb": ("friction_coulomb",), "disturbance": ("disturbance_amp",), "limit": ("torque_limit",),
+        "coulomb": ("friction_coulomb",), "disturbance": ("disturbance_amp",),
+        "step": ("disturbance_step",), "limit": ("torque_limit",),
         "initial": ("pose0",)}
     theta_keys = ("mass", "inertia", "friction_viscous", "friction_coulomb", "coulomb_eps")  # what θ, F̄ read
     identifier_defaults = {"network": {"lam": [0.5, 1.0]}, "gains": {"alpha1": 4.0, "alpha2": 3.0},  # dnn-identifier
@@ -102,7 +106,8 @@ class DiffDrive(TorqueLimited, Mechanical, Unicycle, Plant):
 
     def disturbance(self, t: Array) -> Array:
         c, s = cos_sin(self.disturbance_freq * t)
-        return jnp.asarray(self.disturbance_amp) * jnp.stack([s, c])
+        return (jnp.asarray(self.disturbance_amp) * jnp.stack([s, c])
+                + step(self.disturbance_step, self.disturbance_step_time, t))
 
     def dynamics(self, x: Array, u: Array, t: Array) -> Array:
         nu = x[3:5]

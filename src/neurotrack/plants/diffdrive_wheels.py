@@ -25,6 +25,7 @@ from neurotrack.plants.base import Plant
 from neurotrack.plants.capabilities import Mechanical, Unicycle
 from neurotrack.plants.drawing import MobileBody
 from neurotrack.plants.message_layout import MessageLayout
+from neurotrack.plants.step_disturbance import step, step_param, step_time_param
 from neurotrack.plants.torque_limits import TorqueLimited, torque_limit_param
 from neurotrack.registry import register
 from neurotrack.tasks.lyapunov_sinc import wheel_speeds
@@ -83,6 +84,8 @@ class DiffDriveWheels(TorqueLimited, Mechanical, Unicycle, Plant):
     inertia_motor: float = param(0.0025, check="nonneg", doc="I_m of a wheel about a diameter, kg m^2")
     disturbance_amp: Array = param((1.0, 1.0), shape=(2,), doc="d(t) amplitude on (right, left), N m")
     disturbance_freq: float = param(0.25, check="nonneg", doc="d(t) = (a_R sin ft, a_L cos ft), rad/s")
+    disturbance_step: Array = step_param(2, "on (right, left): N m")
+    disturbance_step_time: float = step_time_param()
     pose0: Array = param((0.0, 0.5, 0.0), shape=(3,), doc="initial pose (x, y, θ)")
     w0: Array = param((0.0, 0.0), shape=(2,), doc="initial wheel rates (ω_R, ω_L), rad/s")
     torque_limit: Array = torque_limit_param(2, "N m")
@@ -100,7 +103,7 @@ class DiffDriveWheels(TorqueLimited, Mechanical, Unicycle, Plant):
     full_input_rank = True  # B = I on the wheel rates
     uncertain_keys = {
         "mass": ("mass_platform", "mass_wheel"), "inertia": ("inertia_platform", "inertia_wheel", "inertia_motor"),
-        "disturbance": ("disturbance_amp",), "limit": ("torque_limit",),
+        "disturbance": ("disturbance_amp",), "step": ("disturbance_step",), "limit": ("torque_limit",),
         "initial": ("pose0",)}  # no friction in Fukao's model
     theta_keys = ("wheel_radius", "half_axle", "com_offset", "mass_platform", "mass_wheel", "inertia_platform",
                   "inertia_wheel", "inertia_motor")  # what p of eq. (4) and θ̇ read
@@ -126,7 +129,8 @@ class DiffDriveWheels(TorqueLimited, Mechanical, Unicycle, Plant):
 
     def disturbance(self, t: Array) -> Array:
         c, s = cos_sin(self.disturbance_freq * t)
-        return jnp.asarray(self.disturbance_amp) * jnp.stack([s, c])
+        return (jnp.asarray(self.disturbance_amp) * jnp.stack([s, c])
+                + step(self.disturbance_step, self.disturbance_step_time, t))
 
     def wheel_acceleration(self, w: Array, tau: Array, t: Array) -> Array:
         """ẇ = M⁻¹(τ + d(t) − C(θ̇) w), with the 2×2 inverse in closed form."""

@@ -25,6 +25,7 @@ from neurotrack.plants.base import Plant
 from neurotrack.plants.capabilities import Mechanical
 from neurotrack.plants.drawing import DOWN, Linkage
 from neurotrack.plants.message_layout import BOTH, MessageLayout
+from neurotrack.plants.step_disturbance import step, step_param, step_time_param
 from neurotrack.plants.torque_limits import TorqueLimited, torque_limit_param
 from neurotrack.registry import register
 
@@ -45,6 +46,8 @@ class DoublePendulum(TorqueLimited, Mechanical, Plant):
     disturbance_amp: Array = param((0.0, 0.0), shape=(2,), doc="a of d(t) = a sin(ω t + φ), N m")
     disturbance_freq: Array = param((0.7, 1.3), shape=(2,), check="nonneg", doc="ω, rad/s")
     disturbance_phase: Array = param((0.0, 1.0), shape=(2,), doc="φ, rad")
+    disturbance_step: Array = step_param(2, "N m")
+    disturbance_step_time: float = step_time_param()
     q0: Array = param((0.0, 0.0), shape=(2,), doc="initial angles, rad")
     dq0: Array = param((0.0, 0.0), shape=(2,), doc="initial rates, rad/s")
     torque_limit: Array = torque_limit_param(2, "N m")
@@ -62,7 +65,8 @@ class DoublePendulum(TorqueLimited, Mechanical, Plant):
                             "gravity_2": "N m", "viscous_1": "N m s", "viscous_2": "N m s"}
     uncertain_keys = {
         "mass": ("m1", "m2"), "gravity": ("g",), "viscous": ("friction",), "disturbance": ("disturbance_amp",),
-        "limit": ("torque_limit",), "initial": ("q0",)}  # point masses; no Coulomb friction in the model
+        "step": ("disturbance_step",), "limit": ("torque_limit",),
+        "initial": ("q0",)}  # point masses; no Coulomb friction in the model
     theta_keys = ("m1", "m2", "l1", "l2", "g", "friction")  # the fields θ is made of
     identifier_defaults = {"network": {"lam": 20.0}, "gains": {"eta": 50.0},  # dnn-identifier
                            "excitation": {"amplitude": [2.0, 1.0], "f_min": 0.05, "f_max": 2.0}}
@@ -93,8 +97,9 @@ class DoublePendulum(TorqueLimited, Mechanical, Plant):
         return centripetal + gravity
 
     def disturbance(self, t: Array) -> Array:
-        return jnp.asarray(self.disturbance_amp) * cos_sin(
+        return (jnp.asarray(self.disturbance_amp) * cos_sin(
             jnp.asarray(self.disturbance_freq) * t + jnp.asarray(self.disturbance_phase))[1]
+                + step(self.disturbance_step, self.disturbance_step_time, t))
 
     def dynamics(self, x: Array, u: Array, t: Array) -> Array:
         q, dq = x[:2], x[2:]

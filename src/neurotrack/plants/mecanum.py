@@ -55,6 +55,7 @@ from neurotrack.plants.capabilities import Mechanical, MotorDriven, Nonholonomic
 from neurotrack.plants.drawing import MecanumBody
 from neurotrack.plants.friction import viscous_coulomb
 from neurotrack.plants.message_layout import WORLD, MessageLayout
+from neurotrack.plants.step_disturbance import step, step_param, step_time_param
 from neurotrack.registry import register
 from neurotrack.tasks.mecanum_ik import inverse_kinematics, jacobian, rotation, transpose_pinv
 
@@ -120,6 +121,8 @@ class Mecanum(Mechanical, Nonholonomic, MotorDriven, Plant):
                                 doc="floor/roller scrub on body-frame (v_x, v_y, θ̇): N s/m, N s/m, N m s")
     disturbance_amp: Array = param((0.0, 0.0, 0.0), shape=(3,), doc="δ_ext amplitude on (x, y, θ): N, N, N m")
     disturbance_freq: float = param(0.5, check="nonneg", doc="δ_ext = amp ⊙ (sin ωt, cos ωt, sin ωt), rad/s")
+    disturbance_step: Array = step_param(3, "on (x, y, θ): N, N, N m")
+    disturbance_step_time: float = step_time_param()
     drive: str = option("linear", choices=("linear", "fast-decay", "identified"),
                         doc="armature voltage = u (eq. 2), a fast-decay PWM bridge (log hypothesis), or the "
                             "per-wheel motors identified from the log (motor_* keys)")
@@ -145,7 +148,8 @@ class Mecanum(Mechanical, Nonholonomic, MotorDriven, Plant):
     limit_keys = ("supply",)
     uncertain_keys = {
         "mass": ("m1", "m2"), "inertia": ("J1", "J2", "J3"), "viscous": ("friction_viscous", "k_v"),
-        "coulomb": ("friction_coulomb",), "disturbance": ("disturbance_amp",), "limit": ("supply",),
+        "coulomb": ("friction_coulomb",), "disturbance": ("disturbance_amp",), "step": ("disturbance_step",),
+        "limit": ("supply",),
         "initial": ("pose0",)}
 
     def input_limits(self) -> dict[str, tuple[float, float]]:
@@ -227,7 +231,8 @@ class Mecanum(Mechanical, Nonholonomic, MotorDriven, Plant):
         wheels = mm(R, mm(self.jacobian().T, self.wheel_friction(self.wheel_rates(x))))
         body = mm(R, jnp.asarray(self.body_viscous) * mm(R.T, x[3:6]))
         c, s = cos_sin(self.disturbance_freq * t)
-        ext = jnp.asarray(self.disturbance_amp) * jnp.stack([s, c, s])
+        ext = (jnp.asarray(self.disturbance_amp) * jnp.stack([s, c, s])
+               + step(self.disturbance_step, self.disturbance_step_time, t))
         return wheels + body + ext
 
     def armature_current(self, u: Array, phi_dot: Array) -> Array:

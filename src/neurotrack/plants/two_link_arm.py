@@ -46,6 +46,7 @@ from neurotrack.plants.capabilities import Mechanical
 from neurotrack.plants.drawing import HORIZONTAL, Linkage
 from neurotrack.plants.friction import viscous_coulomb
 from neurotrack.plants.message_layout import BOTH, MessageLayout
+from neurotrack.plants.step_disturbance import step, step_param, step_time_param
 from neurotrack.plants.torque_limits import TorqueLimited, torque_limit_param
 from neurotrack.registry import register
 
@@ -77,6 +78,8 @@ class TwoLinkArm(TorqueLimited, Mechanical, Plant):
     coulomb_eps: float = param(0.01, check="positive", doc="ε of c tanh(q̇/ε), rad/s")
     disturbance_amp: Array = param((0.0, 0.0), shape=(2,), doc="amp of τ_d = amp ⊙ (sin ωt, cos ωt), N m")
     disturbance_freq: float = param(1.0, check="nonneg", doc="ω of τ_d, rad/s")
+    disturbance_step: Array = step_param(2, "N m")
+    disturbance_step_time: float = step_time_param()
     torque_limit: Array = torque_limit_param(2, "N m")
     q0: Array = param((0.5, 0.0), shape=(2,), doc="initial angles (q1 from the horizontal, q2 relative), rad")
     dq0: Array = param((0.0, 0.0), shape=(2,), doc="initial rates, rad/s")
@@ -87,7 +90,8 @@ class TwoLinkArm(TorqueLimited, Mechanical, Plant):
 
     uncertain_keys = {
         "mass": ("m1", "m2"), "gravity": ("g",), "viscous": ("friction_viscous",),
-        "coulomb": ("friction_coulomb",), "disturbance": ("disturbance_amp",), "limit": ("torque_limit",),
+        "coulomb": ("friction_coulomb",), "disturbance": ("disturbance_amp",),
+        "step": ("disturbance_step",), "limit": ("torque_limit",),
         "initial": ("q0",)}  # point masses: the inertia moves with the masses
 
     tracked_names = ("q1", "q2", "dq1", "dq2")
@@ -161,9 +165,10 @@ class TwoLinkArm(TorqueLimited, Mechanical, Plant):
         return force
 
     def disturbance(self, t: Array) -> Array:
-        """τ_d(t) = amp ⊙ (sin ωt, cos ωt)."""
+        """τ_d(t) = amp ⊙ (sin ωt, cos ωt) + a ⊙ H(t − t_s) (``plants.step_disturbance``)."""
         c, s = cos_sin(self.disturbance_freq * t)
-        return jnp.asarray(self.disturbance_amp) * jnp.stack([s, c])
+        return (jnp.asarray(self.disturbance_amp) * jnp.stack([s, c])
+                + step(self.disturbance_step, self.disturbance_step_time, t))
 
     # --- plant interface -----------------------------------------------------------------------------
     def initial_state(self) -> Array:

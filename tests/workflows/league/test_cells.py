@@ -55,6 +55,7 @@ def test_the_oracle_has_no_model_to_be_wrong(arm):
 def test_disturbance_and_saturation_are_scaled_by_the_peaks(arm):
     pairs, _, sc, _ = _cell(arm, "pid", "disturbance")
     assert pairs["plant.disturbance_amp"] == pytest.approx([10.0, 5.0])  # 20 % of the peak force, per joint
+    assert pairs["plant.disturbance_step"] == pytest.approx([10.0, 5.0])  # and a step of as much, from t_s on
     pairs, _, sc, _ = _cell(arm, "pid", "saturation")
     assert pairs["plant.torque_limit"] == pytest.approx([48.0, 24.0])    # 1.2× the peak input, per input
     assert sc.loop.plant.input_limits() == {"tau1": (-48.0, 48.0), "tau2": (-24.0, 24.0)}

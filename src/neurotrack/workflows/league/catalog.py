@@ -24,7 +24,7 @@ from neurotrack.infra.errors import ConfigError
 from neurotrack.infra.textsplit import split_top_level
 from neurotrack.scenarios.loader import SECTIONS
 
-ROLES = ("mass", "inertia", "gravity", "viscous", "coulomb", "disturbance", "limit", "initial")
+ROLES = ("mass", "inertia", "gravity", "viscous", "coulomb", "disturbance", "step", "limit", "initial")
 OPS = ("scale", "add", "peak", "add_peak")
 TARGETS = ("truth", "model")
 PAPER = "paper"

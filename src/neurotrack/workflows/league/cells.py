@@ -26,7 +26,7 @@ from neurotrack.services.spec import parse_vary
 from neurotrack.workflows.league.catalog import Condition, ReferenceDef, RoleChange
 from neurotrack.workflows.league.entrants import Entrant
 
-FORCE_ROLES = ("disturbance", "coulomb")  # their peak is the peak force per force coordinate; limit's, per input
+FORCE_ROLES = ("disturbance", "step", "coulomb")  # their peak: the peak force per force coordinate; limit's, per input
 
 
 @dataclass(frozen=True)
