@@ -10,6 +10,7 @@ import math
 import numpy as np
 import pytest
 from mutation import mutant_records
+from unlimited import UNLIMITED
 
 from neurotrack.infra.errors import ConfigError
 from neurotrack.scenarios import load_scenario
@@ -17,7 +18,8 @@ from neurotrack.sim.simulate import simulate
 
 LAW_MUTATIONS = (("computed-torque-dob", "z"),)
 
-EXACT_ARM = [("controller.model.friction_viscous", [0.1, 0.1]), ("controller.model.friction_coulomb", [0.1, 0.1])]
+EXACT_ARM = [("controller.model.friction_viscous", [0.1, 0.1]), ("controller.model.friction_coulomb", [0.1, 0.1]),
+             *UNLIMITED]
 
 
 def steady_rms(rec: dict[str, np.ndarray]) -> float:
@@ -53,7 +55,7 @@ def test_on_a_pendulum_whose_inertia_moves_with_q_and_whose_disturbance_enters_w
     """The double pendulum's M(q) depends on q1 − q2 (the Ṁ̂ν term of eq. 3 is needed) and its d(t) = a sin(ωt + φ)
     is added to the input: in ``Mechanical``'s sign τ_d = −a, which is what d̂ must converge to."""
     a, ell = np.array([0.5, -0.3]), 20.0
-    sc = load_scenario("pendulum-rnn-pi", [("controller.kind", "computed-torque-dob"), ("sim.t_final", 1.0),
+    sc = load_scenario("pendulum-rnn-pi", [*UNLIMITED, ("controller.kind", "computed-torque-dob"), ("sim.t_final", 1.0),
                                            ("sim.record_dt", 0.005), ("plant.disturbance_amp", list(a)),
                                            ("plant.disturbance_freq", [0.0, 0.0]),
                                            ("plant.disturbance_phase", [math.pi / 2, math.pi / 2]),

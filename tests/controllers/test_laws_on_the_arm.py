@@ -11,6 +11,7 @@ import dataclasses
 import numpy as np
 import pytest
 from mutation import mutant_records
+from unlimited import UNLIMITED
 
 from neurotrack.results.runner import run_scenario
 from neurotrack.scenarios.loader import load_scenario
@@ -50,5 +51,8 @@ def test_a_wrong_output_layer_law_tracks_worse(mlp_runs: dict[str, float], mutan
 @pytest.mark.slow
 @pytest.mark.parametrize(("law", "bound"), [("tlnac", 1e-3), ("rnn-pi", 0.06)])
 def test_the_other_fully_actuated_laws_track_the_arm_with_their_defaults(law: str, bound: float) -> None:
-    m = run_scenario("arm-mlp-lewis", [("controller.kind", law), ("sim.record_dt", 0.05)]).metrics()["tracking"]
+    # on the arm as Lewis gives it, without limits: at the arm's ±265 / ±113 N m TLNAC's defaults saturate the
+    # elbow and track to 57 mrad (the league's two-link-arm table)
+    m = run_scenario("arm-mlp-lewis", [("controller.kind", law), ("sim.record_dt", 0.05), *UNLIMITED]).metrics()
+    m = m["tracking"]
     assert max(m["q1"]["rms_steady"], m["q2"]["rms_steady"]) < bound

@@ -13,6 +13,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from unlimited import UNLIMITED, UNLIMITED_MODEL
 
 from neurotrack.results.runner import run_scenario
 from neurotrack.scenarios.loader import load_scenario
@@ -27,11 +28,13 @@ def steady_rms(res) -> float:
 
 
 def test_pid_tracks_the_arm() -> None:
-    res = run_scenario("arm-pid", SHORT)
+    res = run_scenario("arm-pid", [*SHORT, *UNLIMITED, *UNLIMITED_MODEL])
     assert not res.diverged
     assert steady_rms(res) < 0.008                                     # 5.1 mrad measured (q2)
     s = res.signals
     assert np.all(np.asarray(s["windup"]) == 0.0)                      # no limits: the tracking term is idle
+    limited = run_scenario("arm-pid", SHORT).signals   # the arm's own limits: it works in the first tenths of a second
+    assert np.any(np.asarray(limited["windup"]) != 0.0)
 
 
 def test_the_integrator_does_the_work_against_gravity() -> None:
@@ -101,4 +104,4 @@ def test_the_model_limits_are_part_of_the_belief() -> None:
     sc = load_scenario("arm-pid", [("controller.model.torque_limit", LIMIT)])
     assert "torque_limit" in sc.table["controller"]["model"]
     np.testing.assert_array_equal(sc.loop.controller.model.torque_limit, LIMIT)
-    assert np.all(np.isinf(sc.loop.plant.torque_limit))                # the truth is set apart
+    np.testing.assert_array_equal(sc.loop.plant.torque_limit, [265.0, 113.0])   # the truth keeps its own

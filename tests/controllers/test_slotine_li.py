@@ -10,6 +10,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 from mutation import lyapunov_holds, mutant_records
+from unlimited import UNLIMITED
 
 from neurotrack.infra.errors import ConfigError
 from neurotrack.metrics import lyapunov_metrics
@@ -28,7 +29,7 @@ PE = [("plant.disturbance_amp", [0.0, 0.0]),
       ("reference.amplitude", [[0.8, 0.6], [0.4, 0.5]]), ("reference.omega", [[1.0, 1.3], [2.3, 3.1]]),
       ("reference.phase", [[0.0, 1.57], [0.5, 0.0]]),
       ("controller.gains.Gamma", [10.0] * 5 + [100.0] * 4), ("controller.gains.KD", KD),
-      ("sim.t_final", 60.0), ("sim.record_dt", 0.05), ("sim.lyapunov_rate", True)]
+      ("sim.t_final", 60.0), ("sim.record_dt", 0.05), ("sim.lyapunov_rate", True), *UNLIMITED]
 RIGID = ("inertia_1", "inertia_2", "inertia_12", "gravity_1", "gravity_2")
 FRICTION = ("viscous_1", "viscous_2", "coulomb_1", "coulomb_2")
 

@@ -206,7 +206,9 @@ CASES = {
 def other_paths():
     """The paper's scenario (its δ = 10) on three other references, changed only by overrides (compare, one by
     one)."""
-    return compare("wmr-torque-rbf-paper-gains", [Variant(k, tuple(v)) for k, v in CASES.items()], ["sim.t_final=10"])
+    return compare("wmr-torque-rbf-paper-gains", [Variant(k, tuple(v)) for k, v in CASES.items()],
+                   ["sim.t_final=10", "plant.torque_limit=none"])   # unlimited: on the circle from this start the
+    # law saturates at the wheels' ±18.8 N m and its p̂ grows to 16
 
 
 @pytest.mark.parametrize("kind", sorted(CASES))

@@ -300,7 +300,8 @@ def test_a_plant_that_names_encoders_without_writing_their_rates_is_refused() ->
 
 
 # finite limits where a plant's defaults have none, so that what saturate reads shows in its derivative
-LIMITED = {"two-link-arm": {"torque_limit": [5.0, 5.0]}}
+LIMITED = {kind: {"torque_limit": [5.0, 5.0]} for kind in ("two-link-arm", "diffdrive", "diffdrive-wheels",
+                                                            "double-pendulum")}
 
 
 @pytest.mark.parametrize("kind", kinds("plant"))

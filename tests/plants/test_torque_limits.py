@@ -37,7 +37,7 @@ def test_none_and_inf_mean_no_limit_and_leave_the_input_bit_for_bit(kind):
     for value in ("none", [math.inf, math.inf]):
         plant = build(lookup("plant", kind), {"torque_limit": value}, "plant")
         np.testing.assert_array_equal(plant.saturate(u), u)
-        assert all(lo == -math.inf and hi == math.inf for lo, hi in plant.input_limits().values())
+        assert plant.input_limits() == {}   # no input is limited
 
 
 def test_a_limit_must_be_positive_and_nan_is_refused():
@@ -50,7 +50,7 @@ def test_a_limit_must_be_positive_and_nan_is_refused():
 @pytest.mark.parametrize(("scenario", "limits"), [
     ("wmr-mlp-computed-torque", (2.0, 2.0)), ("wmr-torque-rbf", (18.8, 18.8)),
     ("pendulum-rnn-pi", (98.0, 49.0)), ("arm-computed-torque", (265.0, 113.0)),
-    ("wmr-dnn-indirect", (math.inf, math.inf))])
+    ("wmr-dnn-indirect", ())])
 def test_each_robot_ships_its_physically_motivated_limits(scenario, limits):
     sc = load_scenario(scenario)
     assert tuple(hi for _, hi in sc.loop.plant.input_limits().values()) == limits

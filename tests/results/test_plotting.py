@@ -28,7 +28,9 @@ def test_signal_units(name, kind, unit):
 def test_input_limits_come_from_the_plants_saturate():
     mecanum = load_scenario("mecanum-tlnac").loop.plant
     assert input_limits(mecanum) == {f"u{i}": (-12.0, 12.0) for i in range(1, 5)}
-    assert input_limits(load_scenario("wmr-mlp-computed-torque").loop.plant) == {}
+    wmr = load_scenario("wmr-mlp-computed-torque").loop.plant
+    assert input_limits(wmr) == {n: (-2.0, 2.0) for n in ("tau_r", "tau_l")}
+    assert input_limits(load_scenario("wmr-dnn-indirect").loop.plant) == {}   # its robot declares none
 
 
 def _mecanum_result() -> Result:

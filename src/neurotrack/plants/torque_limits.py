@@ -33,8 +33,9 @@ class TorqueLimited:
     limit_keys: ClassVar[tuple[str, ...]] = ("torque_limit",)
 
     def input_limits(self) -> dict[str, tuple[float, float]]:
+        """The inputs with a finite limit (an input at inf is not limited: it is left out)."""
         limit = [float(v) for v in self.torque_limit]
-        return {n: (-limit[i], limit[i]) for i, n in enumerate(self.input_names)}
+        return {n: (-limit[i], limit[i]) for i, n in enumerate(self.input_names) if math.isfinite(limit[i])}
 
     def saturate(self, u: Array) -> Array:
         limit = jnp.asarray(self.torque_limit)
