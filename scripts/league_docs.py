@@ -37,16 +37,16 @@ INTRO = """
   side on the training conditions and on the held-out cells (every other reference and condition, none of which
   the study saw), so overfitting shows.
 - **Conditions** (`src/neurotrack/workflows/league/conditions.toml`) are written in the plants' uncertainty roles
-  (`Plant.uncertain_keys`: mass, inertia, gravity, viscous, coulomb, disturbance, limit, initial), so each means
-  the same on every robot; a role a robot lacks is left out and its rows say so (`notes` in `league.parquet`: the
-  arm's point masses have no inertia of their own, Fukao's wheeled robot has no friction, the pendulum no Coulomb
-  friction; `saturation` needs actuator limits, which only the arm and the Mecanum robot declare: elsewhere it is
-  the nominal run). Peaks ("20 % of the peak torque") are the oracle's steady-window peak force and input on the
-  nominal robot and that reference. `wrong-model` moves only what the law's model holds: a law that reads no model
-  is not hurt by a wrong one, and the oracle has none. Every run starts 0.05 (m or rad) off in each coordinate,
-  drawn per seed; the disturbance is the plant's own sinusoid (no steps yet). A peak term applies only to a key
-  in the coordinates it was measured in (the Mecanum robot's per-wheel Coulomb friction gets ×3 alone), and a
-  limit is never looser than the robot's own.
+  (`Plant.uncertain_keys`: mass, inertia, gravity, viscous, coulomb, disturbance, step, limit, initial), so each
+  means the same on every robot; a role a robot lacks is left out and its rows say so (`notes` in `league.parquet`:
+  the arm's point masses have no inertia of their own, Fukao's wheeled robot has no friction, the pendulum no
+  Coulomb friction; `saturation` tightens the robot's own actuator limits, which every robot but the dynamic-NN
+  paper's declares: there it sets them). Peaks ("20 % of the peak torque") are the oracle's steady-window peak force
+  and input on the nominal robot and that reference. `wrong-model` moves only what the law's model holds: a law that
+  reads no model is not hurt by a wrong one, and the oracle has none. Every run starts 0.05 (m or rad) off in each
+  coordinate, drawn per seed; `disturbance` is the plant's own sinusoid and a step of as much from t = 5 s
+  (`plants.step_disturbance`). A peak term applies only to a key in the coordinates it was measured in (the Mecanum
+  robot's per-wheel Coulomb friction gets ×3 alone), and a limit is never looser than the robot's own.
 - **The Mecanum robot runs near its supply**: the paper's path takes 11.1 of its 12 V, and its peak force there
   (295 N in x and y, the motors' back-EMF included) makes "20 % of the peak" a disturbance no law rejects within
   12 V: on that path every law, the oracle included (0.44 m), ends about half a metre off. That cell measures the
