@@ -574,7 +574,9 @@ with its default gains on the same plant, reference and levels; `full ÷ best cl
 error over the best of them (below 1: the paper's law wins). The baselines are not tuned here (nor, yet, in
 the league); `computed-torque-oracle` is handed the true plant, a non-deployable bound, never "best". Beside
 every error stands what it cost (issue 25): the run's largest input |u| (peak) and its RMS effort
-sqrt(Σ INPUT.rms²), in the plant's input unit (N m, or V on the Mecanum robots).
+sqrt(Σ INPUT.rms²), in the plant's input unit (N m, or V on the Mecanum robots). The robots run at their actuator
+limits (each scenario's `[notes] limits`: ±2 N m on the MLP paper's robot, ±98 / ±49 N m on the pendulum, ...), so
+a peak equal to the limit is an input that saturated.
 
 Summary at the nominal level:
 
