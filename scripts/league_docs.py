@@ -47,23 +47,28 @@ INTRO = """
   coordinate, drawn per seed; `disturbance` is the plant's own sinusoid and a step of as much from t = 5 s
   (`plants.step_disturbance`). A peak term applies only to a key in the coordinates it was measured in (the Mecanum
   robot's per-wheel Coulomb friction gets ×3 alone), and a limit is never looser than the robot's own.
-- **The Mecanum robot runs near its supply**: the paper's path takes 11.1 of its 12 V, and its peak force there
-  (295 N in x and y, the motors' back-EMF included) makes "20 % of the peak" a disturbance no law rejects within
-  12 V: on that path every law, the oracle included (0.44 m), ends about half a metre off. That cell measures the
-  robot, not the laws; on the league's slower paths the same condition costs 5–11 cm.
-- **Times**: the line above is the last run into the league's directory (the shipped-gain groups resumed from the
-  league before it); a first, cold run of the whole league at the shipped gains took 1440 s with two worker
-  processes on 2 cores, and `--tune` took 2670 s for the 67 studies (32 trials × 6 training runs each) plus 680 s
-  for the tuned groups, on the same 2 cores shared with other jobs (docs/benchmarks.md); a rerun resumes every
-  study and group whose inputs did not change.
-- **What the tuning shows**: tuned alike, the classical laws gain the most (a decade or two of steady error on
-  most robots), and the tuned disturbance observer (`computed-torque-dob`) has the lowest median in 125 of the
-  210 (robot, reference, condition) columns (TLNAC 22, sliding mode 21, the dynamic-NN law 19); no neural law
-  beats the best tuned classical law on its own robot at nominal (the block in the README and
-  docs/ablations.md). Overfitting is visible where the training set is narrow: on the dynamic-NN paper's robot
-  (`diffdrive:wmr-dnn-indirect`) the tuned PID and observer reach 4e-4 and 1e-5 of the shipped gains' error on
-  the training conditions and are 24× and 44× *worse* on the held-out cells. `dnn-identifier` identifies, it
-  does not track: its gains move nothing the objective sees.
+- **The Mecanum robot runs near its supply**: the paper's path takes 11.1 of its 12 V, and its peak force there (295
+  N in x and y, the motors' back-EMF included) makes "20 % of the peak" (the sinusoid and the step) a disturbance no
+  law rejects within 12 V: on that path every law ends 0.17–3.2 m off at its tuned gains, the oracle 0.19 m. That
+  cell measures the robot, not the laws; on the league's slower paths most tuned laws reject the same condition to
+  millimetres.
+- **Times**: the line above is the last run into the league's directory. This league (2026-12-24, on the robots with
+  their torque limits): `--tune` took 1548 s for the 67 studies (32 trials × 6 training runs each; the Mecanum
+  robot's and the dynamic-NN robot's, whose documents did not change, came out bit for bit as before), and the 134
+  groups about 50 min for the first 110 (two worker processes, 2 cores shared with test runs), when a worker died (a
+  segfault in XLA's unwinder); the rerun resumed those and ran the last 24 in 477 s. A first, cold run of the whole
+  league at the shipped gains alone took 1440 s (2026-12-23; docs/benchmarks.md); a rerun resumes every study and
+  group whose inputs did not change.
+- **What the tuning shows**: tuned alike, the classical laws gain the most (a decade or two of steady error on most
+  robots), and the tuned disturbance observer (`computed-torque-dob`) has the lowest median in 80 of the 210 (robot,
+  reference, condition) columns (the dynamic-NN law 29, PID 25, TLNAC 25, computed torque 20, sliding mode 18); no
+  neural law beats the best tuned classical law on its own robot at nominal (the block in the README and
+  docs/ablations.md). Before the robots had torque limits the observer had the lowest median in 125 columns: a tuned
+  gain could buy a decade with a transient of kN m, which the limits now refuse. Overfitting is visible where the
+  training set is narrow: on the dynamic-NN paper's robot (`diffdrive:wmr-dnn-indirect`, the one robot without a
+  limit) the tuned PID and observer reach 4e-4 and 1e-5 of the shipped gains' error on the training conditions and
+  are 15× and 9.9× *worse* on the held-out cells. `dnn-identifier` identifies, it does not track: its gains move
+  nothing the objective sees.
 - **Add your own**: `--condition heavy:truth.mass.scale=2,truth.inertia.scale=2` (roles) or
   `--condition noisy:sim.mode=sampled,sim.noise_std=0.01` (any scenario key), and `--reference FILE.toml` with
   forms in `references.toml`'s format (a path form and a joint form reach every pair).
