@@ -66,7 +66,9 @@ def test_malformed_scenario_file_exits_2(tmp_path):
 
 
 def test_diverged_run_exits_3_and_keeps_results(tmp_path):
-    out = cli("run", "wmr-mlp-computed-torque", *SHORT, "--set", "controller.gains.K4=1e7", "--out", str(tmp_path))
+    # the robot's traction limit (±2 N m) lifted: at its limits the gain saturates instead of diverging
+    out = cli("run", "wmr-mlp-computed-torque", *SHORT, "--set", "controller.gains.K4=1e7", "--set",
+              "plant.torque_limit=none", "--out", str(tmp_path))
     assert out.returncode == 3, out.stderr
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert metrics["diverged"] is True and metrics["t_diverged"] < 2.0

@@ -111,7 +111,9 @@ def test_seeded_resets_are_sweep_samples_reproducible_and_differ_across_seeds():
 
 
 def test_a_huge_action_diverges_and_terminates_with_the_penalty():
-    env = TrackingEnv(NAME, overrides=OVERRIDES, action_mode="input", action_scale=1.0, divergence_penalty=50.0)
+    # the robot's traction limit (±2 N m) lifted: at its limits the plant clips the action and nothing diverges
+    env = TrackingEnv(NAME, overrides=[*OVERRIDES, "plant.torque_limit=none"], action_mode="input", action_scale=1.0,
+                      divergence_penalty=50.0)
     obs0, _ = env.reset(seed=0)
     obs, r, term, trunc, info = env.step(np.array([1e12, -1e12]))
     assert term and not trunc and r == -50.0
