@@ -49,7 +49,7 @@ INTRO = """
   robot's per-wheel Coulomb friction gets ×3 alone), and a limit is never looser than the robot's own.
 - **The Mecanum robot runs near its supply**: the paper's path takes 11.1 of its 12 V, and its peak force there (295
   N in x and y, the motors' back-EMF included) makes "20 % of the peak" (the sinusoid and the step) a disturbance no
-  law rejects within 12 V: on that path every law ends 0.17–3.2 m off at its tuned gains, the oracle 0.19 m. That
+  law rejects within 12 V: on that path every law ends <<MECANUM_RANGE>> m off, the oracle <<MECANUM_ORACLE>> m. That
   cell measures the robot, not the laws; on the league's slower paths most tuned laws reject the same condition to
   millimetres.
 - **Times**: the line above is the last run into the league's directory. This league (2026-12-24, on the robots with
@@ -60,15 +60,14 @@ INTRO = """
   league at the shipped gains alone took 1440 s (2026-12-23; docs/benchmarks.md); a rerun resumes every study and
   group whose inputs did not change.
 - **What the tuning shows**: tuned alike, the classical laws gain the most (a decade or two of steady error on most
-  robots), and the tuned disturbance observer (`computed-torque-dob`) has the lowest median in 80 of the 210 (robot,
-  reference, condition) columns (the dynamic-NN law 29, PID 25, TLNAC 25, computed torque 20, sliding mode 18); no
+  robots), and the tuned `<<LEAD>>` has the lowest median in <<LOWEST>>; no
   neural law beats the best tuned classical law on its own robot at nominal (the block in the README and
   docs/ablations.md). Before the robots had torque limits the observer had the lowest median in 125 columns: a tuned
   gain could buy a decade with a transient of kN m, which the limits now refuse. Overfitting is visible where the
   training set is narrow: on the dynamic-NN paper's robot (`diffdrive:wmr-dnn-indirect`, the one robot without a
-  limit) the tuned PID and observer reach 4e-4 and 1e-5 of the shipped gains' error on the training conditions and
-  are 15× and 9.9× *worse* on the held-out cells. `dnn-identifier` identifies, it does not track: its gains move
-  nothing the objective sees.
+  limit) the tuned PID and observer reach <<OVERFIT_TRAIN>> of the shipped gains' error on the training conditions
+  and <<OVERFIT_HELD>> of it on the held-out cells (medians, tuned ÷ shipped). `dnn-identifier` identifies, it
+  does not track: its gains move nothing the objective sees.
 - **Add your own**: `--condition heavy:truth.mass.scale=2,truth.inertia.scale=2` (roles) or
   `--condition noisy:sim.mode=sampled,sim.noise_std=0.01` (any scenario key), and `--reference FILE.toml` with
   forms in `references.toml`'s format (a path form and a joint form reach every pair).
@@ -90,6 +89,40 @@ def commit() -> str:
                               check=True).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         return "unknown"
+
+
+def _ratio(x: float) -> str:
+    return f"{x:.2g}×"
+
+
+def facts(cells: pd.DataFrame) -> dict[str, str]:
+    """The figures the prose above quotes, computed from the league's cells (nothing pasted)."""
+    from neurotrack.workflows.league.outputs import tuned_vs_shipped
+    from neurotrack.workflows.league.stats import HEADLINE, PREFIX, headline
+
+    m = HEADLINE.removeprefix(PREFIX)
+    head = headline(cells)
+    ranked = head[(head["family"] != "oracle") & (head["diverged"] == 0) & head[f"{m}.median"].notna()]
+    best = ranked.sort_values(f"{m}.median", kind="stable").groupby(["robot", "reference", "condition"]).head(1)
+    counts = best["controller"].value_counts()
+    lead, rest = str(counts.index[0]), ", ".join(f"`{c}` {n}" for c, n in counts.iloc[1:6].items())
+    lowest = f"{counts.iloc[0]} of the {len(best)} (robot, reference, condition) columns (then {rest})"
+    mec = head[(head["robot"] == "mecanum") & (head["reference"] == "paper") & (head["condition"] == "disturbance")]
+    laws = mec[mec["family"] != "oracle"][f"{m}.median"]
+    both = tuned_vs_shipped(cells)
+    both = both[(both["robot"] == "diffdrive:wmr-dnn-indirect") & both["ok"]]
+    med = {(law, t): float(g["ratio"].median()) for (law, t), g in both.groupby(["controller", "train"])}
+    return {"LEAD": lead, "LOWEST": lowest, "MECANUM_RANGE": f"{laws.min():.2g}–{laws.max():.2g}",
+            "MECANUM_ORACLE": f"{float(mec[mec['family'] == 'oracle'][f'{m}.median'].iloc[0]):.2g}",
+            "OVERFIT_TRAIN": f"{_ratio(med['pid', True])} and {_ratio(med['computed-torque-dob', True])}",
+            "OVERFIT_HELD": f"{_ratio(med['pid', False])} and {_ratio(med['computed-torque-dob', False])}"}
+
+
+def intro(cells: pd.DataFrame) -> str:
+    text = INTRO
+    for name, value in facts(cells).items():
+        text = text.replace(f"<<{name}>>", value)
+    return text
 
 
 def main() -> int:
@@ -123,7 +156,7 @@ def main() -> int:
               "command below; every number is recomputed from docs/league/league.parquet by "
               "tests/test_docs_league.py -->\n\n")
     images = "\n".join(f"![{p.stem}](league/{p.name})" for p in sorted(target.glob("heatmap-*.png")))
-    (DOCS / "league.md").write_text(header + body + INTRO + "\n## Heatmaps\n\n" + images + "\n")
+    (DOCS / "league.md").write_text(header + body + intro(cells) + "\n## Heatmaps\n\n" + images + "\n")
     block = claims(cells)
     for path in (ROOT / "README.md", DOCS / "ablations.md"):
         text = path.read_text()

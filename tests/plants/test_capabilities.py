@@ -19,6 +19,7 @@ import pytest
 import neurotrack.plants  # noqa: F401 - registers the bundled plants
 from neurotrack.description import build
 from neurotrack.plants.capabilities import Mechanical, MotorDriven, Unicycle, capabilities
+from neurotrack.plants.torque_limits import TorqueLimited
 from neurotrack.registry import kinds, lookup
 
 TRUTH_OFF: dict[str, dict] = {
@@ -300,8 +301,8 @@ def test_a_plant_that_names_encoders_without_writing_their_rates_is_refused() ->
 
 
 # finite limits where a plant's defaults have none, so that what saturate reads shows in its derivative
-LIMITED = {kind: {"torque_limit": [5.0, 5.0]} for kind in ("two-link-arm", "diffdrive", "diffdrive-wheels",
-                                                            "double-pendulum")}
+LIMITED = {kind: {"torque_limit": [5.0, 5.0]} for kind in kinds("plant")
+           if issubclass(lookup("plant", kind), TorqueLimited)}
 
 
 @pytest.mark.parametrize("kind", kinds("plant"))

@@ -3,6 +3,7 @@ tunes, runs both gains, sets them side by side and resumes its studies (its bad 
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -98,6 +99,13 @@ def test_a_study_starts_at_the_shipped_gains_and_ends_no_worse_on_its_training_s
     # the same job gives the same study (seeded), and its key changes with what it depends on
     job = TuneJob(e, shipped(), budget=5, seeds=1, seed=0)
     assert job.key == t.key and TuneJob(e, shipped(), budget=6, seeds=1, seed=0).key != t.key
+    cat = shipped()
+    reworded = dataclasses.replace(cat, conditions={**cat.conditions, "nominal": dataclasses.replace(
+        cat.conditions["nominal"], about="reworded", references=("paper",))})
+    assert TuneJob(e, reworded, budget=5, seeds=1, seed=0).key == t.key   # prose and scope: not what it trains on
+    heavier = dataclasses.replace(cat, conditions={**cat.conditions, "nominal": dataclasses.replace(
+        cat.conditions["nominal"], sets=(("sim.noise_std", 0.01),))})
+    assert TuneJob(e, heavier, budget=5, seeds=1, seed=0).key != t.key     # what the training runs read: it is
     # the training draws are a stream of their own: not the league's cells of the same seeds
     cat = shipped()
     _, train, base, peaks = training_cells(job)

@@ -180,6 +180,17 @@ def _versus(t: Any, s: Any) -> str:
     return "worse" if t[f"{HEAD}.low"] > s[f"{HEAD}.high"] else "tie"
 
 
+def tuned_vs_shipped(cells: pd.DataFrame) -> pd.DataFrame:
+    """Each cell run at both gains, side by side (the shipped side's columns suffixed ``_s``), with ``ratio`` = the
+    median steady error tuned ÷ shipped, ``train`` (a training cell: the paper's reference under a training
+    condition) and ``ok`` (neither side diverged)."""
+    key = ["robot", "controller", "reference", "condition"]
+    both = cells[cells["gains"] == TUNED].merge(cells[cells["gains"] == SHIPPED], on=key, suffixes=("", "_s"))
+    return both.assign(ratio=both[f"{HEAD}.median"] / both[f"{HEAD}.median_s"],
+                       train=both["reference"].eq("paper") & both["condition"].isin(TRAINING_CONDITIONS),
+                       ok=(both["diverged"] == 0) & (both["diverged_s"] == 0))
+
+
 def tuned_against_shipped(cells: pd.DataFrame, summary: dict[str, Any]) -> list[str]:
     """Per pair with tuned gains: the training objective before and after (what the study saw), and the league's
     median steady error tuned ÷ shipped on the training conditions (fresh seeds) and on the held-out cells (every
@@ -195,13 +206,9 @@ def tuned_against_shipped(cells: pd.DataFrame, summary: dict[str, Any]) -> list[
              "are better, tied or worse (the intervals; a diverged side loses).", "",
              "| law on robot | trials | training J: shipped → tuned | training conditions: tuned ÷ shipped | "
              "held-out: tuned ÷ shipped | held-out better / tie / worse |", "| --- | --- | --- | --- | --- | --- |"]
-    key = ["robot", "controller", "reference", "condition"]
-    both = cells[cells["gains"] == TUNED].merge(cells[cells["gains"] == SHIPPED], on=key, suffixes=("", "_s"))
-    for (robot, law), g in both.groupby(["robot", "controller"], sort=True):
+    for (robot, law), g in tuned_vs_shipped(cells).groupby(["robot", "controller"], sort=True):
         st = studies.get(f"{law}@{robot}", {})
-        train = g["reference"].eq("paper") & g["condition"].isin(TRAINING_CONDITIONS)
-        ratio = g[f"{HEAD}.median"] / g[f"{HEAD}.median_s"]
-        ok = (g["diverged"] == 0) & (g["diverged_s"] == 0)
+        train, ratio, ok = g["train"], g["ratio"], g["ok"]
         verdicts = [_versus(_side(r, ""), _side(r, "_s")) for _, r in g[~train].iterrows()]
         j = f"{_objective(st['training_shipped'])} → {_objective(st['training_tuned'])}" if st else "—"
         lines.append(f"| {law} on {robot} | {st.get('trials', '—')} | {j} | {_median(ratio[train & ok])} | "

@@ -64,8 +64,9 @@ class TuneJob:
     @property
     def key(self) -> str:
         """What the study's result depends on: the pair's document, the training set, budget, seeds and seed."""
-        cat = self.catalog
-        training = [asdict(cat.conditions[c]) for c in TRAINING_CONDITIONS] + [asdict(cat.seeded)]
+        cat = self.catalog  # of each training condition what the runs read: its changes and sets, not its prose
+        training = [[[asdict(ch) for ch in c.changes], list(c.sets)]
+                    for c in [*(cat.conditions[n] for n in TRAINING_CONDITIONS), cat.seeded]]
         blob = [VERSION, doc_key(self.entrant.doc), training, self.budget, self.seeds, self.seed]
         return hashlib.sha256(json.dumps(blob, sort_keys=True, default=str).encode()).hexdigest()
 
