@@ -141,13 +141,14 @@ result.write_csv = timed("csv", result.write_csv)
 figure_worker.collect = timed("wait for the figure process", figure_worker.collect)
 save = figures.save_figure
 
-def save_timed(fig, out, fname, made):  # in this process: each figure's layout and save
+def save_timed(fig, out, fname, made, framed=False):  # in this process: each figure's layout and save
     s = time.perf_counter()
-    fig.tight_layout()
+    if not framed:  # (a framed figure's fixed frame is laid out as it is saved)
+        fig.tight_layout()
+        fig.tight_layout = lambda: None
     spans[f"{fname}: layout"] = time.perf_counter() - s
-    fig.tight_layout = lambda: None
     s = time.perf_counter()
-    save(fig, out, fname, made)
+    save(fig, out, fname, made, framed=framed)
     spans[f"{fname}: save"] = time.perf_counter() - s
 
 figures.save_figure = save_timed

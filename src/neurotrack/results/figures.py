@@ -6,9 +6,12 @@ Nothing here imports JAX or the plants, so the figures can be drawn in a process
 (``neurotrack.results.figure_worker``) that imports matplotlib while the command line imports JAX and runs.
 
 Where a figure's time goes (``docs/benchmarks.md``, "A warm run with its figures"): matplotlib's Python for the
-ticks, their labels and the layout, ≈ 0.15 s a figure, not the lines: the five figures of a 60 s run drew 3–5 %
-faster with 20 times fewer points (Agg already simplifies a path to what its pixels show), so nothing here thins
-the data, and the PNGs are those drawn before, byte for byte.
+ticks, their labels and the layout, not the lines (Agg already simplifies a path to what its pixels show, so
+nothing here thins the data). ``tight_layout`` is one pass of all of it and the save another, so the figures of
+one column (all but the phase portraits) are laid out in a fixed frame instead (``FRAME_IN``: margins wide enough
+for the tick labels and axis labels of any run), drawn once, and cropped to what was drawn with the pad of
+matplotlib's own ``bbox_inches="tight"``. A figure whose drawing reaches the edge of that frame (a label wider
+than its margin) is laid out by ``tight_layout`` and drawn again, so nothing is ever cut off.
 """
 
 from __future__ import annotations
@@ -22,6 +25,10 @@ import numpy as np
 
 DPI = 110
 FIGURES = ("path", "errors", "inputs", "weights", "lyapunov", "phase")   # in the order they are drawn
+FRAMED = frozenset(FIGURES) - {"phase"}  # one column of axes: a fixed frame fits them (side by side it may not)
+FRAME_IN = {"left": 1.2, "right": 0.3, "top": 0.5, "bottom": 0.6, "gap": 0.35}  # inches; gap: between axes
+PAD_IN = 0.1   # around what was drawn: savefig's pad_inches for bbox_inches="tight"
+EDGE_PX = 2    # drawing this close to the frame's edge may have been cut off: laid out by tight_layout instead
 
 
 @dataclass(frozen=True)
@@ -78,18 +85,65 @@ def weight(d: FigureData, name: str) -> int:
             "lyapunov": 5 if "lyapunov_dot" in d.signals else 4, "phase": 1 + 2 * len(_pairs(d))}[name]
 
 
-def save_figure(fig: Any, out: Path | None, name: str, made: list) -> None:
-    """Lay out ``fig``; save it as ``out/name.png`` (the path appended to ``made``), or keep the figure."""
+def save_figure(fig: Any, out: Path | None, name: str, made: list, framed: bool = False) -> None:
+    """Lay out ``fig``; save it as ``out/name.png`` (the path appended to ``made``), or keep the figure.
+    ``framed``: a figure of one column of axes, saved by ``save_framed`` (once drawn, cropped)."""
     import matplotlib.pyplot as plt
 
-    fig.tight_layout()
     if out is None:
+        fig.tight_layout()
         made.append(fig)
         return
     path = out / f"{name}.png"
-    fig.savefig(path, dpi=DPI)
+    if not (framed and save_framed(fig, path)):
+        fig.tight_layout()
+        fig.savefig(path, dpi=DPI)
     plt.close(fig)
     made.append(path)
+
+
+def save_framed(fig: Any, path: Path) -> bool:
+    """Lay ``fig`` (one column of axes) out in the fixed frame ``FRAME_IN``, draw it once and save the PNG
+    cropped to what was drawn, ``PAD_IN`` around it; False (nothing written) where the drawing reaches the
+    frame's edge (``EDGE_PX``) or the figure is not drawn by Agg."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.colors import to_rgba
+
+    if not isinstance(fig.canvas, FigureCanvasAgg):
+        return False
+    _frame(fig)
+    fig.set_dpi(DPI)
+    fig.canvas.draw()
+    img = np.asarray(fig.canvas.buffer_rgba())
+    ink = (img != np.round(np.asarray(to_rgba(fig.get_facecolor())) * 255)).any(axis=2)
+    rows, cols = np.flatnonzero(ink.any(axis=1)), np.flatnonzero(ink.any(axis=0))
+    h, w = ink.shape
+    if (not rows.size or rows[0] < EDGE_PX or cols[0] < EDGE_PX or rows[-1] >= h - EDGE_PX
+            or cols[-1] >= w - EDGE_PX):
+        return False
+    pad = round(PAD_IN * DPI)
+    crop = img[max(rows[0] - pad, 0):rows[-1] + pad + 1, max(cols[0] - pad, 0):cols[-1] + pad + 1]
+    _write_png(crop, path)
+    return True
+
+
+def _frame(fig: Any) -> None:
+    """The fixed margins of ``FRAME_IN`` (inches), and its gap between the axes of one column."""
+    w, h = fig.get_size_inches()
+    m, n = FRAME_IN, len(fig.axes)
+    height = (h - m["top"] - m["bottom"] - m["gap"] * (n - 1)) / n  # of each axis
+    fig.subplots_adjust(left=m["left"] / w, right=1 - m["right"] / w, top=1 - m["top"] / h,
+                        bottom=m["bottom"] / h, hspace=m["gap"] / height)
+
+
+def _write_png(rgba: np.ndarray, path: Path) -> None:
+    """The PNG matplotlib's ``savefig`` writes of these pixels: its software tag, ``DPI`` as the resolution."""
+    import matplotlib
+    from PIL import Image, PngImagePlugin
+
+    info = PngImagePlugin.PngInfo()
+    info.add_text("Software", f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/")
+    Image.fromarray(rgba).save(path, format="png", dpi=(DPI, DPI), pnginfo=info)
 
 
 def draw(d: FigureData, name: str) -> Any:
@@ -113,7 +167,7 @@ def draw_all(d: FigureData, out: Path | None, names: Iterable[str] | None = None
     """Figures ``names`` (default: all this run has), saved into ``out`` (paths returned) or returned."""
     made: list[Any] = []
     for name in figure_names(d) if names is None else names:
-        save_figure(draw(d, name), out, name, made)
+        save_figure(draw(d, name), out, name, made, framed=name in FRAMED)
     return made
 
 
