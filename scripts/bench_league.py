@@ -1,15 +1,20 @@
 """The league's speed: ``neurotrack league`` cold (empty caches) and warm (its programs stored), side by side.
 
-    python scripts/bench_league.py [--quick] [--workers N] [--out docs/bench/league.md]
+    python scripts/bench_league.py [--quick] [--workers N] [--dask N ...] [--warm-only-dask N ...] \
+        [--out docs/bench/league.md]
 
 Each run is a fresh ``--out`` (nothing resumed); cold runs with a fresh ``NEUROTRACK_CACHE_DIR`` (every program
-compiled), warm with the cache the cold run filled (every program loaded from the program store). Prints the
-table and writes it to ``--out``; the figures go into docs/benchmarks.md.
+compiled), warm with the cache the cold run filled (every program loaded from the program store). ``--dask N``
+adds the same on a Dask cluster (``--scheduler``): a ``dask scheduler`` and ``N`` ``dask worker`` processes of one
+thread on 127.0.0.1, started afresh for each run (no worker keeps a program in memory from the run before);
+``--warm-only-dask N`` its warm run alone (on the cache of the in-process cold run, which holds the same programs).
+Prints the table and writes it to ``--out``; the figures go into docs/benchmarks.md.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
@@ -20,10 +25,11 @@ import time
 from pathlib import Path
 
 
-def league(out: Path, cache: Path, quick: bool, workers: int | None) -> dict:
+def league(out: Path, cache: Path, quick: bool, workers: int | None, scheduler: str | None = None) -> dict:
     cmd = [sys.executable, "-m", "neurotrack.cli", "league", "--out", str(out), "--no-plots"]
     cmd += ["--quick"] if quick else []
-    cmd += ["--workers", str(workers)] if workers else []
+    cmd += ["--workers", str(workers)] if workers and not scheduler else []
+    cmd += ["--scheduler", scheduler] if scheduler else []
     t = time.perf_counter()
     subprocess.run(cmd, check=True, env={**os.environ, "NEUROTRACK_CACHE_DIR": str(cache)},
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -34,23 +40,76 @@ def league(out: Path, cache: Path, quick: bool, workers: int | None) -> dict:
             "run_s": summary.get("run_s")}
 
 
+@contextlib.contextmanager
+def dask_cluster(root: Path, cache: Path, workers: int):
+    """A Dask scheduler and ``workers`` one-thread worker processes on 127.0.0.1, their programs in ``cache``; the
+    scheduler's address. Every process is ended on the way out."""
+    env = {**os.environ, "NEUROTRACK_CACHE_DIR": str(cache), "MPLBACKEND": "Agg"}
+    info = root / "scheduler.json"
+    info.unlink(missing_ok=True)
+    quiet = {"env": env, "stdout": subprocess.DEVNULL, "stderr": subprocess.DEVNULL, "start_new_session": True}
+    dask = [sys.executable, "-m", "dask"]
+    procs = [subprocess.Popen([*dask, "scheduler", "--host", "127.0.0.1", "--port", "0", "--no-dashboard",
+                               "--scheduler-file", str(info)], **quiet)]
+    try:
+        deadline = time.monotonic() + 90
+        while not info.exists() and time.monotonic() < deadline:
+            time.sleep(0.1)
+        time.sleep(0.2)
+        address = json.loads(info.read_text())["address"]
+        procs.append(subprocess.Popen([*dask, "worker", "--scheduler-file", str(info), "--nworkers", str(workers),
+                                       "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"], **quiet))
+        from distributed import Client
+
+        with Client(address, timeout="30s") as client:
+            client.wait_for_workers(workers, timeout=120)
+        yield address
+    finally:
+        for proc in reversed(procs):
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, 15)
+            with contextlib.suppress(subprocess.TimeoutExpired):
+                proc.wait(timeout=20)
+            with contextlib.suppress(ProcessLookupError):
+                os.killpg(proc.pid, 9)
+
+
+def dask_league(root: Path, name: str, cache: Path, quick: bool, workers: int) -> dict:
+    with dask_cluster(root, cache, workers) as address:
+        return league(root / name, cache, quick, None, address)
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--dask", type=int, nargs="*", default=[], help="also on a Dask cluster of N workers: cold, warm")
+    ap.add_argument("--warm-only-dask", type=int, nargs="*", default=[], help="also on a Dask cluster of N: warm")
     ap.add_argument("--out", type=Path, default=Path("docs/bench/league.md"))
     args = ap.parse_args()
+    runs = []
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        cold = league(root / "cold", root / "cache", args.quick, args.workers)
-        warm = league(root / "warm", root / "cache", args.quick, args.workers)
+        here = f"{args.workers or 'default'} worker processes"
+        runs.append((f"cold (every program compiled), {here}", league(root / "cold", root / "cache", args.quick,
+                                                                       args.workers)))
+        runs.append((f"warm (programs from the store), {here}", league(root / "warm", root / "cache", args.quick,
+                                                                        args.workers)))
+        for n in args.dask:
+            cache = root / f"cache-dask{n}"
+            for phase in ("cold", "warm"):
+                runs.append((f"{phase}, Dask cluster of {n} workers",
+                             dask_league(root, f"dask{n}-{phase}", cache, args.quick, n)))
+        for n in args.warm_only_dask:
+            runs.append((f"warm, Dask cluster of {n} workers", dask_league(root, f"dask{n}-warm-only", root / "cache",
+                                                                            args.quick, n)))
     what = "neurotrack league --quick" if args.quick else "neurotrack league"
     lines = [f"# {what}: cold and warm", "",
              f"{platform.node()}, {os.cpu_count()} CPU cores, {time.strftime('%Y-%m-%d')}; "
-             f"`python scripts/bench_league.py{' --quick' if args.quick else ''}`", "",
+             f"`python {' '.join(sys.argv)}`", "",
              "| run | wall s | plan s (peaks included) | compile s (summed over workers) | runs | groups | workers | "
              "µs per robot-step in the batches |", "|---|---|---|---|---|---|---|---|"]
-    for name, r in (("cold (every program compiled)", cold), ("warm (programs from the store)", warm)):
+    for name, r in runs:
         per = (1e6 * r["run_s"] / r["robot_steps"]) if r.get("run_s") and r.get("robot_steps") else float("nan")
         lines.append(f"| {name} | {r['wall_s']:.0f} | {r['plan']:.0f} | {r['compile']:.0f} | {r['cells']} | "
                      f"{r['groups']} | {r['workers']} | {per:.3g} |")
