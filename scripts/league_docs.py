@@ -1,12 +1,14 @@
 """Run the default league at the shipped gains and write docs/league.md, docs/league/ and the README's quote.
 
-    python scripts/league_docs.py [--out DIR] [--no-run]    # DIR: the league's directory, resumed (default
-                                                            # .league-cache/default)
+    python scripts/league_docs.py [--out DIR] [--long DIR] [--no-run]   # DIR: a league's directory, resumed
+                                                                        # (default .league-cache/default, /long)
 
 docs/league.md is the command's league.md under a header naming the command and the commit; docs/league/ keeps
 league.parquet (every number of the page is recomputed from it by tests/test_docs_league.py), league.json and
 the heatmaps; the README's and docs/ablations.md's blocks between ``<!-- league: ... -->`` and ``<!-- /league -->``
-are ``outputs.claims`` of the same rows.
+are ``outputs.claims`` of the same rows. The ``long`` condition (600 s runs: the drift of the error and the growth
+of the weights) is a league of its own, ``LONG_ARGS`` into ``--long DIR``, each pair once at the gains the tables
+rank it at; its page's section ("Drift over the long run") follows, recomputed from docs/league/long.parquet.
 """
 
 from __future__ import annotations
@@ -80,6 +82,7 @@ INTRO = """
   `league.parquet` holds every run's full result-set row (each signal's RMS, peak, settling time, IAE, effort
   RMS and peak, saturation share, chattering), and `league.json` the peaks and what did not apply.
 """
+LONG_ARGS = ["--conditions", "long", "--gains", "tuned", "--seeds", "3"]
 BLOCK = re.compile(r"(<!-- league:[^\n]*-->\n)(.*?)(<!-- /league -->)", re.DOTALL)
 
 
@@ -125,13 +128,26 @@ def intro(cells: pd.DataFrame) -> str:
     return text
 
 
+def long_section(rows: Path) -> str:
+    """The long league's section: its command line, then ``outputs.long_run`` of its rows."""
+    from neurotrack.workflows.league.outputs import long_run
+    from neurotrack.workflows.league.stats import cell_table
+
+    lines = long_run(cell_table(pd.read_parquet(rows)))
+    return "\n".join([*lines[:3], f"`neurotrack league {' '.join(LONG_ARGS)} --out DIR` (docs/league/long.parquet)",
+                      "", *lines[3:]]) + "\n"
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--out", type=Path, default=ROOT / ".league-cache" / "default")
-    ap.add_argument("--no-run", action="store_true", help="use DIR as it is (a finished league)")
+    ap.add_argument("--long", type=Path, default=ROOT / ".league-cache" / "long")
+    ap.add_argument("--no-run", action="store_true", help="use the DIRs as they are (finished leagues)")
     args = ap.parse_args()
     if not args.no_run:
         subprocess.run([sys.executable, "-m", "neurotrack.cli", "league", "--out", str(args.out)], check=True)
+        subprocess.run([sys.executable, "-m", "neurotrack.cli", "league", *LONG_ARGS, "--out", str(args.long)],
+                       check=True)
     from neurotrack.workflows.league.outputs import claims
     from neurotrack.workflows.league.stats import cell_table
 
@@ -139,6 +155,7 @@ def main() -> int:
     target.mkdir(exist_ok=True)
     for name in ("league.parquet", "league.json"):
         shutil.copy2(args.out / name, target / name)
+    shutil.copy2(args.long / "league.parquet", target / "long.parquet")
     import json
 
     from neurotrack.workflows.league.outputs import heatmap, markdown
@@ -156,7 +173,8 @@ def main() -> int:
               "command below; every number is recomputed from docs/league/league.parquet by "
               "tests/test_docs_league.py -->\n\n")
     images = "\n".join(f"![{p.stem}](league/{p.name})" for p in sorted(target.glob("heatmap-*.png")))
-    (DOCS / "league.md").write_text(header + body + intro(cells) + "\n## Heatmaps\n\n" + images + "\n")
+    (DOCS / "league.md").write_text(header + body + intro(cells) + long_section(target / "long.parquet")
+                                    + "\n## Heatmaps\n\n" + images + "\n")
     block = claims(cells)
     for path in (ROOT / "README.md", DOCS / "ablations.md"):
         text = path.read_text()

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from neurotrack.workflows.league.outputs import claims, markdown
+from neurotrack.workflows.league.outputs import claims, long_run, markdown
 from neurotrack.workflows.league.stats import cell_table
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -44,3 +44,11 @@ def test_the_readme_and_ablations_quote_the_league():
         m = BLOCK.search(path.read_text())
         assert m is not None, f"{path.name} has no league block"
         assert m.group(1) == block, f"{path.name}: rerun python scripts/league_docs.py"
+
+
+def test_the_long_runs_section_is_the_long_leagues_rows():
+    rows = pd.read_parquet(DATA / "long.parquet")
+    assert set(rows["condition"]) == {"long"} and set(rows["reference"]) == {"paper"}
+    assert rows["robot"].nunique() == 6 and rows["pair"].nunique() == rows["pair"].nunique()
+    lines = long_run(cell_table(rows))
+    assert "\n".join(lines[3:]) in (ROOT / "docs" / "league.md").read_text()

@@ -233,3 +233,19 @@ def test_a_damaged_entry_loaded_ahead_warns_once_as_any(tmp_path, monkeypatch):
         out = jax.block_until_ready(program_store.compile_stored(simulate.run_loop, args, precision)(*args))
     assert len(caught) == 1 and np.all(np.isfinite(out["final"]["plant"]))
     assert (programs / f"{key}.program").read_bytes() == b""
+
+
+def test_a_batch_on_one_device_is_stored_and_loaded_without_tracing(tmp_path, monkeypatch):
+    """The league's batches (``devices=1``): single-device programs, which the store keeps and loads untraced."""
+    monkeypatch.setenv("NEUROTRACK_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(simulate, "stores_programs", lambda: True)
+    loops = [load_scenario(NAME, [*SHORT, "sim.t_final=0.35", f"plant.mass={m}"]).loop for m in (9.0, 11.0, 12.0)]
+    assert len(simulate.batch_layout(3, devices=1)) == 2            # (blocks, block): no device axis
+    first = simulate.simulate_batch(loops, devices=1)
+    assert list((tmp_path / "programs").glob("*.program"))
+    monkeypatch.setattr(simulate, "_COMPILED", {})                  # a new process: nothing compiled in memory
+    traces = _trace_count()
+    again = simulate.simulate_batch(loops, devices=1)
+    assert traces[0] == 0, "a stored batch was traced again"
+    for name, v in first.records.items():
+        np.testing.assert_array_equal(again.records[name], v)

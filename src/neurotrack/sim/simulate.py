@@ -274,9 +274,10 @@ def host_devices() -> int:
 CPU_BLOCK = 64
 
 
-def batch_layout(n: int) -> tuple[int, ...]:
-    """How ``n`` runs are laid out: (devices, blocks, block) over the CPU cores, or (1, n) on an accelerator."""
-    devices = min(host_devices(), n)
+def batch_layout(n: int, devices: int | None = None) -> tuple[int, ...]:
+    """How ``n`` runs are laid out: (devices, blocks, block) over the CPU cores, or (1, n) on an accelerator.
+    ``devices``: at most that many CPU devices (default: every one); on one, (blocks, block)."""
+    devices = min(host_devices() if devices is None else max(1, min(devices, host_devices())), n)
     if jax.default_backend() != "cpu":
         return (1, n)
     per = -(-n // devices)
@@ -285,9 +286,11 @@ def batch_layout(n: int) -> tuple[int, ...]:
     return (devices, blocks, block) if devices > 1 else (blocks, block)
 
 
-def simulate_batch(loops: list[ClosedLoop] | ClosedLoop) -> RawRun:
-    """N runs as one vmapped program, split over the CPU cores; ``loops`` is a list or a stacked description."""
+def simulate_batch(loops: list[ClosedLoop] | ClosedLoop, devices: int | None = None) -> RawRun:
+    """N runs as one vmapped program, split over the CPU cores; ``loops`` is a list or a stacked description.
+    ``devices``: at most that many CPU devices (``batch_layout``). On one, the program is a single-device one,
+    which the program store loads without tracing: for a caller whose processes already fill the cores."""
     stacked = stack(loops) if isinstance(loops, list) else loops
     s0 = _initial_float64(_initial_stacked, stacked)
     n = np.shape(jax.tree_util.tree_leaves(s0)[0])[0]
-    return _timed(_batched_run, stacked, s0, layout=batch_layout(n))
+    return _timed(_batched_run, stacked, s0, layout=batch_layout(n, devices))

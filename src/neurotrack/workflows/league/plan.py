@@ -18,7 +18,7 @@ from neurotrack.workflows.league.pool import map_jobs
 from neurotrack.workflows.league.spec import LeagueSpec, resolve
 from neurotrack.workflows.league.tuning import Tuned, doc_key
 
-ROW_VERSION = "league-rows/3"  # bump when the rows of a group are computed differently
+ROW_VERSION = "league-rows/4"  # bump when the rows of a group are computed differently (4: on one device)
 
 
 @dataclass

@@ -65,7 +65,9 @@ def run_group(g: Group) -> tuple[list[dict[str, Any]], float, float, float]:
     rows: list[dict[str, Any] | None] = [None] * len(g.cells)
     compile_s = run_s = steps = 0.0
     for idx in by_sig.values():
-        results = run_batch([scenarios[i] for i in idx])
+        # one device: the league's processes fill the cores, and a single-device program is one the program store
+        # loads without tracing (a warm group: ≈ 1 s instead of ≈ 4 s, docs/benchmarks.md)
+        results = run_batch([scenarios[i] for i in idx], devices=1)
         compile_s += max((r.compile_time_s for r in results), default=0.0)
         run_s += sum(r.wall_time_s for r in results)
         steps += sum(scenarios[i].loop.sim.t_final / scenarios[i].loop.sim.dt for i in idx)
