@@ -85,15 +85,18 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--dask", type=int, nargs="*", default=[], help="also on a Dask cluster of N workers: cold, warm")
     ap.add_argument("--warm-only-dask", type=int, nargs="*", default=[], help="also on a Dask cluster of N: warm")
+    ap.add_argument("--warm-cache", type=Path, default=None, help="no cold run: the warm ones on this cache")
     ap.add_argument("--out", type=Path, default=Path("docs/bench/league.md"))
     args = ap.parse_args()
     runs = []
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         here = f"{args.workers or 'default'} worker processes"
-        runs.append((f"cold (every program compiled), {here}", league(root / "cold", root / "cache", args.quick,
-                                                                       args.workers)))
-        runs.append((f"warm (programs from the store), {here}", league(root / "warm", root / "cache", args.quick,
+        cache = args.warm_cache or root / "cache"
+        if args.warm_cache is None:
+            runs.append((f"cold (every program compiled), {here}", league(root / "cold", cache, args.quick,
+                                                                           args.workers)))
+        runs.append((f"warm (programs from the store), {here}", league(root / "warm", cache, args.quick,
                                                                         args.workers)))
         for n in args.dask:
             cache = root / f"cache-dask{n}"
@@ -101,7 +104,7 @@ def main() -> int:
                 runs.append((f"{phase}, Dask cluster of {n} workers",
                              dask_league(root, f"dask{n}-{phase}", cache, args.quick, n)))
         for n in args.warm_only_dask:
-            runs.append((f"warm, Dask cluster of {n} workers", dask_league(root, f"dask{n}-warm-only", root / "cache",
+            runs.append((f"warm, Dask cluster of {n} workers", dask_league(root, f"dask{n}-warm-only", cache,
                                                                             args.quick, n)))
     what = "neurotrack league --quick" if args.quick else "neurotrack league"
     lines = [f"# {what}: cold and warm", "",

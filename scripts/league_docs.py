@@ -128,14 +128,34 @@ def intro(cells: pd.DataFrame) -> str:
     return text
 
 
+GROWING = 2.0   # a median ratio above this over 600 s: the error (or the weights) still growing
+
+
+def _listed(cells: pd.DataFrame, metric: str, above: float, col: str = "median") -> str:
+    hit = cells[cells[f"{metric}.{col}"] > above].sort_values(f"{metric}.{col}", ascending=False, kind="stable")
+    return ", ".join(f"`{r['controller']}` on {r['robot']} ({r[f'{metric}.{col}']:.3g}×)"
+                     for _, r in hit.iterrows()) or "none"
+
+
 def long_section(rows: Path) -> str:
-    """The long league's section: its command line, then ``outputs.long_run`` of its rows."""
+    """The long league's section: its command line, what its table shows (computed from its rows), then
+    ``outputs.long_run`` of its rows."""
     from neurotrack.workflows.league.outputs import long_run
     from neurotrack.workflows.league.stats import cell_table
 
-    lines = long_run(cell_table(pd.read_parquet(rows)))
-    return "\n".join([*lines[:3], f"`neurotrack league {' '.join(LONG_ARGS)} --out DIR` (docs/league/long.parquet)",
-                      "", *lines[3:]]) + "\n"
+    cells = cell_table(pd.read_parquet(rows))
+    lines = long_run(cells)
+    laws = cells[cells["family"] != "oracle"]
+    said = [f"`neurotrack league {' '.join(LONG_ARGS)} --out DIR` (docs/league/long.parquet): each pair once, at the "
+            "gains the tables above rank it at, 600 s on its own robot's reference, nominal.", "",
+            f"- **The error still grows** (median drift above {GROWING:g}): {_listed(laws, 'drift', GROWING)}.",
+            f"- **The weights still grow** (median growth above {GROWING:g}): "
+            f"{_listed(laws, 'weight_growth', GROWING)}.",
+            f"- **A seed that runs away** (the interval's upper end above 10): {_listed(laws, 'drift', 10, 'high')}; "
+            f"its weights: {_listed(laws, 'weight_growth', 10, 'high')}.",
+            f"- Everywhere else the error over the last minute is at most {GROWING:g} times the second minute's "
+            "(below 1: it still shrinks).", ""]
+    return "\n".join([*lines[:3], *said, *lines[3:]]) + "\n"
 
 
 def main() -> int:

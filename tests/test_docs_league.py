@@ -49,6 +49,6 @@ def test_the_readme_and_ablations_quote_the_league():
 def test_the_long_runs_section_is_the_long_leagues_rows():
     rows = pd.read_parquet(DATA / "long.parquet")
     assert set(rows["condition"]) == {"long"} and set(rows["reference"]) == {"paper"}
-    assert rows["robot"].nunique() == 6 and rows["pair"].nunique() == rows["pair"].nunique()
+    assert rows["robot"].nunique() == 6 and (rows.groupby("pair").size() == 3).all()  # each pair once, 3 seeds
     lines = long_run(cell_table(rows))
     assert "\n".join(lines[3:]) in (ROOT / "docs" / "league.md").read_text()

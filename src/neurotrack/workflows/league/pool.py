@@ -14,10 +14,19 @@ def default_workers() -> int:
 
 
 def _init_worker() -> None:
+    """A process's settings for the league's jobs: JAX imported as the command line does, the program store on
+    (the command line's processes and the Dask workers keep and find the same programs)."""
     from neurotrack.infra.host import configure, import_jax
 
     import_jax()
     configure(store_programs=True)
+
+
+def _on_worker(fn: Any, job: Any) -> Any:
+    """``fn(job)`` on a Dask worker, with the settings of this module's processes (``_init_worker``): without the
+    store, a worker would compile again every program the command line's processes stored."""
+    _init_worker()
+    return fn(job)
 
 
 def map_jobs(fn: Any, jobs: list[Any], workers: int, scheduler: str | None = None) -> Iterator[Any]:
@@ -46,6 +55,6 @@ def _on_cluster(fn: Any, jobs: list[Any], address: str) -> Iterator[Any]:
 
     tag = uuid4().hex[:8]
     with connected(address) as (client, worker_s):
-        futures = [client.submit(fn, job, key=f"neurotrack-league-{tag}-{i:05d}", pure=False)
+        futures = [client.submit(_on_worker, fn, job, key=f"neurotrack-league-{tag}-{i:05d}", pure=False)
                    for i, job in enumerate(jobs)]
         yield from results_in_order(client, address, futures, worker_s)
