@@ -66,7 +66,7 @@ def run_group(g: Group) -> tuple[list[dict[str, Any]], float, float, float]:
     compile_s = run_s = steps = 0.0
     for idx in by_sig.values():
         # one device: the league's processes fill the cores, and a single-device program is one the program store
-        # loads without tracing (a warm group: ≈ 1 s instead of ≈ 4 s, docs/benchmarks.md)
+        # loads without tracing (a warm group is then mostly its run: docs/benchmarks.md, the league)
         results = run_batch([scenarios[i] for i in idx], devices=1)
         compile_s += max((r.compile_time_s for r in results), default=0.0)
         run_s += sum(r.wall_time_s for r in results)
