@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import re
+import sys
 from pathlib import Path
 
 import pandas as pd
@@ -50,5 +51,9 @@ def test_the_long_runs_section_is_the_long_leagues_rows():
     rows = pd.read_parquet(DATA / "long.parquet")
     assert set(rows["condition"]) == {"long"} and set(rows["reference"]) == {"paper"}
     assert rows["robot"].nunique() == 6 and (rows.groupby("pair").size() == 3).all()  # each pair once, 3 seeds
-    lines = long_run(cell_table(rows))
-    assert "\n".join(lines[3:]) in (ROOT / "docs" / "league.md").read_text()
+    page = (ROOT / "docs" / "league.md").read_text()
+    assert "\n".join(long_run(cell_table(rows))[3:]) in page   # the table, from the rows alone
+    sys.path.insert(0, str(ROOT / "scripts"))
+    from league_docs import long_section
+
+    assert long_section(DATA / "long.parquet") in page        # and its findings, computed from the same rows

@@ -121,9 +121,11 @@ def save_framed(fig: Any, path: Path) -> bool:
     if (not rows.size or rows[0] < EDGE_PX or cols[0] < EDGE_PX or rows[-1] >= h - EDGE_PX
             or cols[-1] >= w - EDGE_PX):
         return False
+    import matplotlib.image
+
     pad = round(PAD_IN * DPI)
     crop = img[max(rows[0] - pad, 0):rows[-1] + pad + 1, max(cols[0] - pad, 0):cols[-1] + pad + 1]
-    _write_png(crop, path)
+    matplotlib.image.imsave(path, crop, dpi=DPI, format="png")  # savefig's PNG writer: its software tag, the dpi
     return True
 
 
@@ -134,16 +136,6 @@ def _frame(fig: Any) -> None:
     height = (h - m["top"] - m["bottom"] - m["gap"] * (n - 1)) / n  # of each axis
     fig.subplots_adjust(left=m["left"] / w, right=1 - m["right"] / w, top=1 - m["top"] / h,
                         bottom=m["bottom"] / h, hspace=m["gap"] / height)
-
-
-def _write_png(rgba: np.ndarray, path: Path) -> None:
-    """The PNG matplotlib's ``savefig`` writes of these pixels: its software tag, ``DPI`` as the resolution."""
-    import matplotlib
-    from PIL import Image, PngImagePlugin
-
-    info = PngImagePlugin.PngInfo()
-    info.add_text("Software", f"Matplotlib version{matplotlib.__version__}, https://matplotlib.org/")
-    Image.fromarray(rgba).save(path, format="png", dpi=(DPI, DPI), pnginfo=info)
 
 
 def draw(d: FigureData, name: str) -> Any:

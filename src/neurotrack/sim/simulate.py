@@ -277,7 +277,7 @@ CPU_BLOCK = 64
 def batch_layout(n: int, devices: int | None = None) -> tuple[int, ...]:
     """How ``n`` runs are laid out: (devices, blocks, block) over the CPU cores, or (1, n) on an accelerator.
     ``devices``: at most that many CPU devices (default: every one); on one, (blocks, block)."""
-    devices = min(host_devices() if devices is None else max(1, min(devices, host_devices())), n)
+    devices = max(1, min(host_devices(), n, host_devices() if devices is None else devices))
     if jax.default_backend() != "cpu":
         return (1, n)
     per = -(-n // devices)
