@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+from collections import Counter
 
 import jax
 import pytest
@@ -24,6 +25,14 @@ jax.config.update("jax_enable_x64", True)
 
 def pytest_configure(config):
     config.addinivalue_line("markers", "slow: long paper runs (still run by .ci/run; skip with -m 'not slow')")
+
+
+def pytest_collection_modifyitems(config, items):
+    """The modules with the most slow tests first: pytest-xdist hands out whole modules (``--dist loadfile``) in
+    this order (``--no-loadscope-reorder``), so the long ones start at once and the short ones fill the cores at
+    the end, instead of one core running a long module alone while the other waits."""
+    slow = Counter(item.path for item in items if item.get_closest_marker("slow"))
+    items.sort(key=lambda item: -slow[item.path])  # stable: each module's own order, and collection order among equals
 
 
 @pytest.fixture(scope="session")

@@ -3,6 +3,7 @@ docs/ablations.md's league blocks are ``outputs.claims`` of the same rows: every
 
 from __future__ import annotations
 
+import functools
 import json
 import re
 import sys
@@ -18,6 +19,7 @@ DATA = ROOT / "docs" / "league"
 BLOCK = re.compile(r"<!-- league:[^\n]*-->\n(.*?)<!-- /league -->", re.DOTALL)
 
 
+@functools.cache  # the committed rows' cells, computed once for the module's tests
 def _cells() -> pd.DataFrame:
     return cell_table(pd.read_parquet(DATA / "league.parquet"))
 

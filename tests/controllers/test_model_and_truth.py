@@ -68,14 +68,18 @@ def _with(desc, values: dict[str, jax.Array]):
 
 
 def _derivatives(fn, params: dict[str, jax.Array]) -> dict[str, float]:
-    """max |∂fn/∂p| over fn's outputs for each parameter p (forward mode, one parameter at a time)."""
-    out = {}
-    for name, value in params.items():
-        def one(v, name=name):
-            return fn({**params, name: v})
-        _, tangent = jax.jvp(one, (value,), (jnp.ones_like(value),))
-        out[name] = max((float(jnp.max(jnp.abs(leaf))) for leaf in jax.tree_util.tree_leaves(tangent)), default=0.0)
-    return out
+    """max |∂fn/∂p| over fn's outputs and p's elements, for each parameter p: the Jacobian in forward mode, in
+    one compiled program (one trace of the law; op by op, one jvp a parameter, it took minutes a file). A
+    parameter fn does not read gets a zero column; a NaN one (0 · ∞ in a chain rule) reads as nonzero: a
+    spurious failure, never a missed read."""
+    @jax.jit
+    def every(params):
+        jac = jax.jacfwd(fn)(params)
+        cols = jax.tree_util.tree_leaves(jac, is_leaf=lambda x: isinstance(x, dict) and x.keys() == params.keys())
+        return {name: jnp.max(jnp.stack([jnp.max(jnp.abs(c[name]), initial=0.0) for c in cols]), initial=0.0)
+                for name in params}
+
+    return {name: float(v) for name, v in every(params).items()}
 
 
 def _state_and_time(loop):

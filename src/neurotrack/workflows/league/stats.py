@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -28,6 +27,7 @@ KEYS = ("robot", "reference", "condition", "controller", "gains")
 SHIPPED, TUNED = "shipped", "tuned"
 RESAMPLES = 2000
 BOOT_SEED = 0
+BOOT_ROWS = 256  # cells per bootstrap call: 256 × 2000 resamples × the seeds, a few MB
 
 
 @dataclass(frozen=True)
@@ -45,16 +45,45 @@ class Interval:
 
 def interval(values: np.ndarray, diverged: np.ndarray) -> Interval:
     """Median and bootstrap 95 % interval of the seeds' values (none when a seed diverged)."""
-    n, nd = len(values), int(diverged.sum())
-    if nd or n == 0:
-        return Interval(math.nan, math.nan, math.nan, n, nd)
-    v = values.astype(float)
-    med = float(np.median(v))
-    if n == 1 or np.all(v == v[0]) or not np.all(np.isfinite(v)):
-        return Interval(med, med, med, n, 0)
-    res = stats.bootstrap((v,), np.median, n_resamples=RESAMPLES, confidence_level=0.95, method="percentile",
-                          random_state=np.random.default_rng(BOOT_SEED))
-    return Interval(med, float(res.confidence_interval.low), float(res.confidence_interval.high), n, 0)
+    med, low, high = intervals([values.astype(float)], [bool(np.any(diverged))])
+    return Interval(float(med[0]), float(low[0]), float(high[0]), len(values), int(np.sum(diverged)))
+
+
+def intervals(samples: list[np.ndarray], diverged: list[bool]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Median, low and high of many cells' seeds at once, as ``interval`` gives each.
+
+    The cells of one seed count are resampled in one ``scipy.stats.bootstrap`` call along their last axis: each
+    call draws its resample indices once, from the same fixed seed, for every row, so a row's interval is the one
+    its own call would give, bit for bit (``tests/workflows/league/test_stats.py``; the time it saves:
+    docs/benchmarks.md, "The league's cell table")."""
+    k = len(samples)
+    med, low, high = (np.full(k, math.nan) for _ in range(3))
+    by_n: dict[int, list[int]] = {}
+    for i, (v, div) in enumerate(zip(samples, diverged, strict=True)):
+        if not div and len(v):
+            by_n.setdefault(len(v), []).append(i)
+    for n, idx in by_n.items():
+        data = np.stack([samples[i] for i in idx])
+        med[idx] = low[idx] = high[idx] = np.median(data, axis=-1)  # a NaN seed: NaN
+        spread = np.all(np.isfinite(data), axis=-1) & np.any(data != data[:, :1], axis=-1)
+        boot = np.flatnonzero(spread) if n > 1 else np.array([], int)
+        for j in range(0, len(boot), BOOT_ROWS):
+            rows = boot[j:j + BOOT_ROWS]
+            res = stats.bootstrap((data[rows],), _median, n_resamples=RESAMPLES, confidence_level=0.95,
+                                  method="percentile", axis=-1, vectorized=True,
+                                  random_state=np.random.default_rng(BOOT_SEED))
+            cells = np.asarray(idx)[rows]
+            low[cells], high[cells] = res.confidence_interval.low, res.confidence_interval.high
+    return med, low, high
+
+
+def _median(x: np.ndarray, axis: int = -1) -> np.ndarray:
+    """``np.median`` of finite values along ``axis``, by one sort: the middle value, or the mean of the middle two
+    (as ``np.median`` takes them), without its partition and NaN check on every row of 2000 resamples."""
+    x = np.sort(x, axis=axis)
+    n = x.shape[axis]
+    mid = np.take(x, [n // 2] if n % 2 else [n // 2 - 1, n // 2], axis=axis)
+    return np.mean(mid, axis=axis)
 
 
 def cell_table(rows: pd.DataFrame) -> pd.DataFrame:
@@ -63,19 +92,21 @@ def cell_table(rows: pd.DataFrame) -> pd.DataFrame:
     ``diverged`` of them. Rows of a league that ran shipped gains alone may have no ``gains`` column."""
     if "gains" not in rows:
         rows = rows.assign(gains=SHIPPED)
-    out = []
-    for key, g in rows.groupby(list(KEYS), sort=True):
-        rec: dict[str, Any] = dict(zip(KEYS, key, strict=True))
-        for k in ("plant", "family", "gains_from"):
-            rec[k] = g[k].iloc[0]
-        div = g[PREFIX + "diverged"].to_numpy(bool)
-        for m in METRICS:  # a column a league of an earlier version did not write: NaN
-            values = g[PREFIX + m].to_numpy(float) if PREFIX + m in g else np.full(len(g), np.nan)
-            iv = interval(values, div)
-            rec.update({f"{m}.median": iv.median, f"{m}.low": iv.low, f"{m}.high": iv.high})
-        rec["n"], rec["diverged"] = len(g), int(div.sum())
-        out.append(rec)
-    return pd.DataFrame(out)
+    if rows.empty:
+        return pd.DataFrame()
+    codes = rows.groupby(list(KEYS), sort=True).ngroup().to_numpy()
+    order = np.argsort(codes, kind="stable")  # each cell's rows together, in the order of the rows
+    counts = np.bincount(codes)
+    starts, bounds = np.concatenate([[0], np.cumsum(counts)[:-1]]), np.cumsum(counts)[:-1]
+    out = rows.iloc[order[starts]][[*KEYS, "plant", "family", "gains_from"]].reset_index(drop=True)
+    div_rows = rows[PREFIX + "diverged"].to_numpy(bool)[order]
+    ndiv = np.add.reduceat(div_rows.astype(int), starts)
+    cols: dict[str, np.ndarray] = {}
+    for m in METRICS:  # a column a league of an earlier version did not write: NaN
+        col = rows[PREFIX + m].to_numpy(float)[order] if PREFIX + m in rows else np.full(len(rows), np.nan)
+        med, low, high = intervals(np.split(col, bounds), list(ndiv > 0))
+        cols.update({f"{m}.median": med, f"{m}.low": low, f"{m}.high": high})
+    return pd.concat([out, pd.DataFrame(cols), pd.DataFrame({"n": counts, "diverged": ndiv})], axis=1)
 
 
 def headline(cells: pd.DataFrame) -> pd.DataFrame:
