@@ -98,11 +98,11 @@ def main() -> int:
                                                                            args.workers)))
         runs.append((f"warm (programs from the store), {here}", league(root / "warm", cache, args.quick,
                                                                         args.workers)))
-        for n in args.dask:
-            cache = root / f"cache-dask{n}"
+        for n in args.dask:  # a cache of its own (not ``cache``, which the warm-only runs below read)
+            dask_cache = root / f"cache-dask{n}"
             for phase in ("cold", "warm"):
                 runs.append((f"{phase}, Dask cluster of {n} workers",
-                             dask_league(root, f"dask{n}-{phase}", cache, args.quick, n)))
+                             dask_league(root, f"dask{n}-{phase}", dask_cache, args.quick, n)))
         for n in args.warm_only_dask:
             runs.append((f"warm, Dask cluster of {n} workers", dask_league(root, f"dask{n}-warm-only", cache,
                                                                             args.quick, n)))

@@ -22,7 +22,10 @@ def _one(v: np.ndarray) -> tuple[float, float, float]:
 
 def test_many_cells_at_once_are_each_cells_own_interval_bit_for_bit():
     rng = np.random.default_rng(3)
-    samples = [rng.lognormal(size=n) for n in rng.integers(1, 6, size=2 * BOOT_ROWS + 7)]  # > one chunk per n
+    # 20 seeds (a median whose resampled percentiles depend on the draw: with 3 they are the extremes whatever it
+    # is) in more cells than one bootstrap call takes, the rest in a call of its own; 1–5 seeds in fewer
+    counts = [20] * (BOOT_ROWS + 40) + [int(n) for n in rng.integers(1, 6, size=60)]
+    samples = [rng.lognormal(size=n) for n in rng.permutation(counts)]
     samples[5] = np.full(3, 0.25)                           # seeds that agree: the point
     samples[6] = np.array([1.0, np.nan, 2.0])               # a NaN seed: NaN, no interval
     samples[7] = np.array([1.0, np.inf, 2.0])
@@ -48,8 +51,8 @@ def test_the_cell_table_is_per_cell_intervals_of_the_rows_in_their_order():
                          PREFIX + "diverged": rng.random(40) < 0.1})
     for m in METRICS:
         rows[PREFIX + m] = rng.lognormal(size=40)
-    cells = cell_table(rows.sample(frac=1.0, random_state=2))
     shuffled = rows.sample(frac=1.0, random_state=2)
+    cells = cell_table(shuffled)
     for _, rec in cells.iterrows():
         g = shuffled[(shuffled["condition"] == rec["condition"]) & (shuffled["controller"] == rec["controller"])]
         assert rec["n"] == len(g) and rec["diverged"] == g[PREFIX + "diverged"].sum()

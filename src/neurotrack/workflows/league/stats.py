@@ -97,7 +97,8 @@ def cell_table(rows: pd.DataFrame) -> pd.DataFrame:
     codes = rows.groupby(list(KEYS), sort=True).ngroup().to_numpy()
     order = np.argsort(codes, kind="stable")  # each cell's rows together, in the order of the rows
     counts = np.bincount(codes)
-    starts, bounds = np.concatenate([[0], np.cumsum(counts)[:-1]]), np.cumsum(counts)[:-1]
+    bounds = np.cumsum(counts)[:-1]  # where each cell's rows end in ``order``
+    starts = np.concatenate([[0], bounds])
     out = rows.iloc[order[starts]][[*KEYS, "plant", "family", "gains_from"]].reset_index(drop=True)
     div_rows = rows[PREFIX + "diverged"].to_numpy(bool)[order]
     ndiv = np.add.reduceat(div_rows.astype(int), starts)
