@@ -190,8 +190,12 @@ VARIANTS = {"--no-plots": (["--no-plots"], {}), "--out": ([], {}),
 
 
 def _env(cache: Path | None, store: bool = True) -> dict[str, str]:
-    """This environment less XLA_FLAGS, with the cache in ``cache`` (or none), the program store on or off."""
-    drop = ("XLA_FLAGS", "NEUROTRACK_NO_CACHE", "NEUROTRACK_CACHE_DIR", "NEUROTRACK_NO_STORE")
+    """This environment less XLA_FLAGS, with the cache in ``cache`` (or none), the program store on or off, and
+    .pyc files read and written as a user's Python does (pip compiles an installed package's, an editable
+    install's are written on its first import): an environment that sets PYTHONDONTWRITEBYTECODE (a sandbox's)
+    compiles every module of a source tree at every start."""
+    drop = ("XLA_FLAGS", "NEUROTRACK_NO_CACHE", "NEUROTRACK_CACHE_DIR", "NEUROTRACK_NO_STORE",
+            "PYTHONDONTWRITEBYTECODE")
     env = {k: v for k, v in os.environ.items() if k not in drop}
     env["COLUMNS"] = "200"  # the metrics line on one line
     if cache is None:
@@ -416,7 +420,7 @@ def _header(argv: list[str]) -> list[str]:
     load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
     return [f"Measured {date.today().isoformat()} on {_cpu()}, {os.cpu_count()} cores, Python "
             f"{platform.python_version()}, jax {jax.__version__}, load average {load} at the start: "
-            f"`python scripts/startup.py {' '.join(argv)}`", ""]
+            f"`python scripts/startup.py {' '.join(argv)}`; the processes read and write .pyc files.", ""]
 
 
 def main(argv: list[str] | None = None) -> None:

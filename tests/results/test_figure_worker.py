@@ -4,6 +4,7 @@ backend, and timeseries.csv as pandas writes it."""
 
 from __future__ import annotations
 
+import itertools
 import os
 import signal
 import subprocess
@@ -65,6 +66,15 @@ def test_the_figure_process_is_off_with_its_switch_and_without_an_idle_core(monk
     assert figure_worker._worker is None
 
 
+@pytest.mark.parametrize(("looks", "idle"), [([1], True), ([2, 1], True), ([2, 2, 1], True), ([2, 2, 2], False),
+                                             ([3, 2, 2, 1], False)])
+def test_a_core_is_idle_when_any_look_finds_one(monkeypatch, looks, idle):
+    seen = iter(looks)
+    monkeypatch.setattr(figure_worker, "_cores", lambda: 2)
+    monkeypatch.setattr(figure_worker, "_running", lambda: next(seen))   # this process among them
+    assert figure_worker.idle_core(gap_s=0.0) is idle
+
+
 def test_the_shares_are_balanced_and_keep_their_order():
     names = ["path", "errors", "inputs", "weights", "lyapunov"]
     a, b = figure_worker.split(names, [2, 4, 3, 2, 4])
@@ -119,6 +129,19 @@ def test_nothing_is_written_after_giving_up(arm_result, worker, tmp_path):
     before = sorted(p.name for p in tmp_path.iterdir())
     time.sleep(1.5)                                                     # its fork ended too: nothing more comes
     assert sorted(p.name for p in tmp_path.iterdir()) == before
+
+
+def test_the_fork_ends_with_a_figure_process_killed_mid_drawing(arm_result, worker, tmp_path):
+    data = figure_data(arm_result, plant_from_toml(arm_result.scenario_toml))
+    assert figure_worker.submit(data, tmp_path)
+    deadline = time.monotonic() + 60
+    while not any(tmp_path.glob("*.png")) and time.monotonic() < deadline:   # both drawing: a figure is out
+        time.sleep(0.002)
+    worker.kill()                                                       # no handler runs: SIGKILL
+    worker.wait()
+    before = sorted(p.name for p in tmp_path.iterdir())
+    time.sleep(1.5)
+    assert before and sorted(p.name for p in tmp_path.iterdir()) == before
 
 
 def test_a_figure_process_not_yet_ready_is_left_and_the_figures_drawn_here(arm_result, tmp_path):
@@ -196,3 +219,17 @@ def test_ctrl_c_while_the_figures_are_drawn_leaves_nothing(tmp_path):
     assert err.strip() == "interrupted"
     time.sleep(2.0)                       # the figure process and its fork are gone: nothing comes afterwards
     assert not out.exists() and [p.name for p in tmp_path.iterdir()] == []
+
+
+def test_the_heavier_share_is_as_light_as_any_sharing_makes_it():
+    rng = np.random.default_rng(0)
+    for n in range(1, 7):
+        names = [f"f{i}" for i in range(n)]
+        for _ in range(20):
+            load = dict(zip(names, (int(w) for w in rng.integers(1, 30, n)), strict=True))
+            a, b = figure_worker.split(names, list(load.values()))
+            total = sum(load.values())
+            best = min(max(sum(load[x] for x in share), total - sum(load[x] for x in share))
+                       for k in range(n + 1) for share in itertools.combinations(names, k))
+            assert max(sum(load[x] for x in a), sum(load[x] for x in b)) == best
+            assert sorted(a + b) == names and a == sorted(a) and b == sorted(b)

@@ -66,3 +66,24 @@ def test_side_by_side_axes_keep_tight_layout(tmp_path, spied):
     made = draw_all(FigureData("hand", s, (), ()), tmp_path)
     assert [p.stem for p in made] == ["phase"] and spied == {}
     assert min(_ink_margins(made[0])) > EDGE_PX
+
+
+def _lyapunov_png(d: FigureData, out) -> bytes:
+    out.mkdir()
+    return draw_all(d, out, ["lyapunov"])[0].read_bytes()
+
+
+def test_the_log_axis_labels_are_parsed_once_for_every_figure_and_drawn_the_same(tmp_path, monkeypatch):
+    from matplotlib.mathtext import MathTextParser
+
+    d = _data()
+    shared = figures._mathtext_parser()
+    shared._parse_cached.cache_clear()
+    first = _lyapunov_png(d, tmp_path / "first")
+    misses = shared._parse_cached.cache_info().misses
+    assert misses > 0                                          # its tick labels are mathtext, parsed here
+    again = _lyapunov_png(d, tmp_path / "again")
+    info = shared._parse_cached.cache_info()
+    assert info.misses == misses and info.hits >= misses       # the second figure parsed none of them again
+    monkeypatch.setattr(figures, "_mathtext_parser", lambda: MathTextParser("path"))  # a renderer's own, as Agg has
+    assert first == again == _lyapunov_png(d, tmp_path / "fresh")

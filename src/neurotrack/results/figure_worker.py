@@ -15,7 +15,8 @@ core (a loaded machine): it is ended and the figures are drawn in the command's 
 
 It ignores Ctrl-C (its parent's to handle) and ends at the end of its input: a parent that ends, or is killed,
 without handing it a job ends it too. A parent that gives up (an error, Ctrl-C) ends it and its fork with
-``discard`` before the output directory is removed, so nothing is written there afterwards.
+``discard`` before the output directory is removed, so nothing is written there afterwards; its fork ends with it
+however it ends (``_end_with``).
 It starts only where a core is idle when the command starts (``idle_core``): on a loaded machine the figures
 are drawn in the command's process, which is then quicker than two processes taking turns on the same cores.
 ``NEUROTRACK_FIGURE_WORKER=0`` turns it off (the figures are drawn in the command's process), ``=1`` starts it
@@ -78,16 +79,29 @@ def prestart(argv: list[str]) -> bool:
     return True
 
 
-def idle_core() -> bool:
+def idle_core(samples: int = 3, gap_s: float = 0.001) -> bool:
     """Whether a core is idle now, besides this process's: fewer tasks are running than there are cores
-    (Linux's count of runnable tasks, ``/proc/loadavg``, this process among them; elsewhere the load average
-    of the last minute)."""
+    (Linux's count of runnable tasks, ``/proc/loadavg``, this process among them) in any of ``samples`` looks
+    ``gap_s`` apart: one look can catch another task's moment on a core (a process ending, the kernel's own),
+    and a machine that is busy stays so over the 2 ms. Elsewhere the load average of the last minute."""
+    for i in range(samples):
+        running = _running()
+        if running is None:
+            return os.getloadavg()[0] < _cores() - 1
+        if running < _cores():
+            return True
+        if i + 1 < samples:
+            time.sleep(gap_s)
+    return False
+
+
+def _running() -> int | None:
+    """Runnable tasks now (``/proc/loadavg``'s fourth field, before its slash), or None where there is none."""
     try:
         with open("/proc/loadavg") as f:
-            running = int(f.read().split()[3].split("/")[0])
+            return int(f.read().split()[3].split("/")[0])
     except (OSError, ValueError, IndexError):
-        return os.getloadavg()[0] < _cores() - 1
-    return running < _cores()
+        return None
 
 
 def discard() -> None:
@@ -254,15 +268,17 @@ def _draw(data: Any, out: Path, names: list[str]) -> dict[str, Any]:
 
 
 def split(names: list[str], weights: list[int]) -> tuple[list[str], list[str]]:
-    """``names`` in two shares of about equal weight (the heaviest first, each to the lighter share), each
-    in its order in ``names``."""
-    shares: tuple[list[int], list[int]] = ([], [])
-    load = [0, 0]
-    for i in sorted(range(len(names)), key=lambda i: -weights[i]):
-        k = 0 if load[0] <= load[1] else 1
-        shares[k].append(i)
-        load[k] += weights[i]
-    return tuple([names[i] for i in sorted(share)] for share in shares)  # type: ignore[return-value]
+    """``names`` in two shares whose heavier one is as light as can be (every way of sharing them tried: a run has
+    six figures at most), each in its order in ``names``; the first share is the heavier."""
+    total = sum(weights)
+
+    def heavier(mask: int) -> tuple[int, int, int]:  # the heavier share of the names in ``mask`` and the others
+        load = sum(w for i, w in enumerate(weights) if mask >> i & 1)
+        return max(load, total - load), -load, mask
+
+    best = min(range(2 ** len(names)), key=heavier)
+    mine = [n for i, n in enumerate(names) if best >> i & 1]
+    return mine, [n for i, n in enumerate(names) if not best >> i & 1]
 
 
 def _cores() -> int:
@@ -281,17 +297,23 @@ def _render_job(data: Any, out: Path) -> dict[str, Any]:
         return _draw(data, out, names)
     mine, theirs = split(names, [weight(data, n) for n in names])
     read, write = os.pipe()
+    global _fork
+    # the parent's end (SIGTERM, _terminated) waits until the fork is known, or the fork would outlive it
+    mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
+    parent = os.getpid()
     pid = os.fork()
     if pid == 0:  # the fork: its share, its answer, and out without any of the parent's exit handlers
+        _end_with(parent)
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
         os.close(read)
         try:
             with os.fdopen(write, "wb") as w:
                 _send(w, _draw(data, out, theirs))
         finally:
             os._exit(0)
-    os.close(write)
-    global _fork
     _fork = pid
+    signal.pthread_sigmask(signal.SIG_SETMASK, mask)  # a SIGTERM that came meanwhile ends the fork, then this
+    os.close(write)
     try:
         ours = _draw(data, out, mine)
         with os.fdopen(read, "rb") as r:
@@ -307,6 +329,19 @@ def _render_job(data: Any, out: Path) -> dict[str, Any]:
 
 
 _fork: int | None = None
+_PR_SET_PDEATHSIG = 1  # prctl(2)
+
+
+def _end_with(parent: int) -> None:
+    """The fork ends when the figure process ends, even killed (SIGKILL: no handler of its runs): Linux sends the
+    fork SIGKILL then (``prctl(PR_SET_PDEATHSIG)``); one already gone by now ends it here."""
+    if sys.platform.startswith("linux"):
+        import ctypes
+
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL))
+    if os.getppid() != parent:
+        os._exit(0)
 
 
 def _terminated(signum: int, frame: object) -> None:

@@ -16,6 +16,7 @@ than its margin) is laid out by ``tight_layout`` and drawn again, so nothing is 
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -79,10 +80,14 @@ def figure_names(d: FigureData) -> list[str]:
 
 
 def weight(d: FigureData, name: str) -> int:
-    """About how long figure ``name`` takes to draw, in axes (matplotlib's time goes to each axis's ticks and
-    labels); a log axis counts double (its tick labels are mathtext)."""
-    return {"path": 2, "errors": 1 + len(_errors(d)), "inputs": 1 + len(_inputs(d)), "weights": 2,
-            "lyapunov": 5 if "lyapunov_dot" in d.signals else 4, "phase": 1 + 2 * len(_pairs(d))}[name]
+    """About how long figure ``name`` takes to draw, in hundredths of a second of this machine (each figure's own
+    canvas and layout, then matplotlib's ticks and labels of each axis; a log axis has its minor ticks and mathtext
+    labels, and the phase portraits are laid out by ``tight_layout``, a second pass of all of it): for the
+    figure process's two shares (``figure_worker.split``; measured: docs/benchmarks.md)."""
+    axes = {"path": 1, "errors": len(_errors(d)), "inputs": len(_inputs(d)), "weights": 1,
+            "lyapunov": 2 if "lyapunov_dot" in d.signals else 1, "phase": len(_pairs(d))}[name]
+    cost = 6 + 4 * axes + (4 if name == "lyapunov" else 0)
+    return 2 * cost if name == "phase" else cost
 
 
 def save_figure(fig: Any, out: Path | None, name: str, made: list, framed: bool = False) -> None:
@@ -113,6 +118,9 @@ def save_framed(fig: Any, path: Path) -> bool:
         return False
     _frame(fig)
     fig.set_dpi(DPI)
+    renderer = fig.canvas.get_renderer()  # the one draw() reuses (same size and dpi)
+    if hasattr(renderer, "mathtext_parser"):
+        renderer.mathtext_parser = _mathtext_parser()
     fig.canvas.draw()
     img = np.asarray(fig.canvas.buffer_rgba())
     ink = (img != np.round(np.asarray(to_rgba(fig.get_facecolor())) * 255)).any(axis=2)
@@ -127,6 +135,16 @@ def save_framed(fig: Any, path: Path) -> bool:
     crop = img[max(rows[0] - pad, 0):rows[-1] + pad + 1, max(cols[0] - pad, 0):cols[-1] + pad + 1]
     matplotlib.image.imsave(path, crop, dpi=DPI, format="png")  # savefig's PNG writer: its software tag, the dpi
     return True
+
+
+@functools.cache
+def _mathtext_parser() -> Any:
+    """One mathtext parser for every figure's renderer. Agg gives each renderer (each figure) its own, whose
+    cache of parsed text starts empty, so a log axis's tick labels (``$\\mathdefault{10^{-3}}$``) were parsed again
+    in every figure; the parse of a text at a dpi and font is the same whichever figure asks."""
+    from matplotlib.mathtext import MathTextParser
+
+    return MathTextParser("path")  # what RendererAgg makes its own
 
 
 def _frame(fig: Any) -> None:
