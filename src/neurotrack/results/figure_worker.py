@@ -301,7 +301,11 @@ def _render_job(data: Any, out: Path) -> dict[str, Any]:
     # the parent's end (SIGTERM, _terminated) waits until the fork is known, or the fork would outlive it
     mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGTERM})
     parent = os.getpid()
-    pid = os.fork()
+    try:
+        pid = os.fork()
+    except OSError:
+        signal.pthread_sigmask(signal.SIG_SETMASK, mask)
+        raise
     if pid == 0:  # the fork: its share, its answer, and out without any of the parent's exit handlers
         _end_with(parent)
         signal.pthread_sigmask(signal.SIG_SETMASK, mask)

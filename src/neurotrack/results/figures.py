@@ -80,10 +80,10 @@ def figure_names(d: FigureData) -> list[str]:
 
 
 def weight(d: FigureData, name: str) -> int:
-    """About how long figure ``name`` takes to draw, in hundredths of a second of this machine (each figure's own
-    canvas and layout, then matplotlib's ticks and labels of each axis; a log axis has its minor ticks and mathtext
-    labels, and the phase portraits are laid out by ``tight_layout``, a second pass of all of it): for the
-    figure process's two shares (``figure_worker.split``; measured: docs/benchmarks.md)."""
+    """About how long figure ``name`` takes to draw, in about hundredths of a second (fitted to measured drawing
+    times, docs/benchmarks.md: each figure's own canvas and layout, then matplotlib's ticks and labels of each
+    axis; a log axis has its minor ticks and mathtext labels, and the phase portraits are laid out by
+    ``tight_layout``, a second pass of all of it): for the figure process's two shares (``figure_worker.split``)."""
     axes = {"path": 1, "errors": len(_errors(d)), "inputs": len(_inputs(d)), "weights": 1,
             "lyapunov": 2 if "lyapunov_dot" in d.signals else 1, "phase": len(_pairs(d))}[name]
     cost = 6 + 4 * axes + (4 if name == "lyapunov" else 0)
