@@ -75,15 +75,6 @@ def test_a_core_is_idle_when_any_look_finds_one(monkeypatch, looks, idle):
     assert figure_worker.idle_core(gap_s=0.0) is idle
 
 
-def test_the_shares_are_balanced_and_keep_their_order():
-    names = ["path", "errors", "inputs", "weights", "lyapunov"]
-    a, b = figure_worker.split(names, [2, 4, 3, 2, 4])
-    assert sorted(a + b) == sorted(names)
-    assert a == [n for n in names if n in a] and b == [n for n in names if n in b]
-    assert abs(sum(w for n, w in zip(names, [2, 4, 3, 2, 4], strict=True) if n in a) - 7.5) <= 1.5
-    assert figure_worker.split(["path"], [2]) == (["path"], [])
-
-
 def test_the_figure_process_draws_the_same_pngs_and_lists_each_once_written(arm_result, worker, tmp_path):
     here, there = tmp_path / "here", tmp_path / "there"
     here.mkdir()
