@@ -1,14 +1,17 @@
 """The league's speed: ``neurotrack league`` cold (empty caches) and warm (its programs stored), side by side.
 
     python scripts/bench_league.py [--quick] [--workers N] [--dask N ...] [--warm-only-dask N ...] \
-        [--out docs/bench/league.md]
+        [--plants ROBOT ...] [--gains shipped|tuned|both] [--before SRC] [--out docs/bench/league.md]
 
 Each run is a fresh ``--out`` (nothing resumed); cold runs with a fresh ``NEUROTRACK_CACHE_DIR`` (every program
 compiled), warm with the cache the cold run filled (every program loaded from the program store). ``--dask N``
 adds the same on a Dask cluster (``--scheduler``): a ``dask scheduler`` and ``N`` ``dask worker`` processes of one
 thread on 127.0.0.1, started afresh for each run (no worker keeps a program in memory from the run before);
 ``--warm-only-dask N`` its warm run alone (on the cache of the in-process cold run, which holds the same programs).
-Prints the table and writes it to ``--out``; the figures go into docs/benchmarks.md.
+``--before SRC`` first runs the same cold league with the package of another source tree (``git archive`` of a
+commit: ``PYTHONPATH=SRC``, a fresh cache of its own), so a change's cold time is measured beside the code before
+it in one session. ``--plants`` and ``--gains`` are the league's own options. Prints the table and writes it to
+``--out``; the figures go into docs/benchmarks.md.
 """
 
 from __future__ import annotations
@@ -24,14 +27,17 @@ import tempfile
 import time
 from pathlib import Path
 
+SELECT: list[str] = []   # --plants / --gains, passed to every league run
+SOURCE: dict[str, str] = {}  # PYTHONPATH of a run of the code before (--before)
+
 
 def league(out: Path, cache: Path, quick: bool, workers: int | None, scheduler: str | None = None) -> dict:
-    cmd = [sys.executable, "-m", "neurotrack.cli", "league", "--out", str(out), "--no-plots"]
+    cmd = [sys.executable, "-m", "neurotrack.cli", "league", "--out", str(out), "--no-plots", *SELECT]
     cmd += ["--quick"] if quick else []
     cmd += ["--workers", str(workers)] if workers and not scheduler else []
     cmd += ["--scheduler", scheduler] if scheduler else []
     t = time.perf_counter()
-    subprocess.run(cmd, check=True, env={**os.environ, "NEUROTRACK_CACHE_DIR": str(cache)},
+    subprocess.run(cmd, check=True, env={**os.environ, "NEUROTRACK_CACHE_DIR": str(cache), **SOURCE},
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     wall = time.perf_counter() - t
     summary = json.loads((out / "league.json").read_text())
@@ -86,13 +92,23 @@ def main() -> int:
     ap.add_argument("--dask", type=int, nargs="*", default=[], help="also on a Dask cluster of N workers: cold, warm")
     ap.add_argument("--warm-only-dask", type=int, nargs="*", default=[], help="also on a Dask cluster of N: warm")
     ap.add_argument("--warm-cache", type=Path, default=None, help="no cold run: the warm ones on this cache")
+    ap.add_argument("--plants", nargs="*", default=[])
+    ap.add_argument("--gains", choices=("shipped", "tuned", "both"), default=None)
+    ap.add_argument("--before", type=Path, default=None, help="a source tree: its cold league first, side by side")
     ap.add_argument("--out", type=Path, default=Path("docs/bench/league.md"))
     args = ap.parse_args()
+    SELECT.extend([*(["--plants", ",".join(args.plants)] if args.plants else []),
+                   *(["--gains", args.gains] if args.gains else [])])
     runs = []
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         here = f"{args.workers or 'default'} worker processes"
         cache = args.warm_cache or root / "cache"
+        if args.before is not None:
+            SOURCE["PYTHONPATH"] = str(args.before.resolve())
+            runs.append((f"cold, the code before ({args.before}), {here}",
+                         league(root / "before", root / "cache-before", args.quick, args.workers)))
+            SOURCE.clear()
         if args.warm_cache is None:
             runs.append((f"cold (every program compiled), {here}", league(root / "cold", cache, args.quick,
                                                                            args.workers)))
@@ -106,7 +122,7 @@ def main() -> int:
         for n in args.warm_only_dask:
             runs.append((f"warm, Dask cluster of {n} workers", dask_league(root, f"dask{n}-warm-only", cache,
                                                                             args.quick, n)))
-    what = "neurotrack league --quick" if args.quick else "neurotrack league"
+    what = " ".join(["neurotrack league", *(["--quick"] if args.quick else []), *SELECT])
     lines = [f"# {what}: cold and warm", "",
              f"{platform.node()}, {os.cpu_count()} CPU cores, {time.strftime('%Y-%m-%d')}; "
              f"`python {' '.join(sys.argv)}`", "",

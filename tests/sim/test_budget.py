@@ -11,7 +11,7 @@ import pytest
 from neurotrack.infra.errors import ConfigError
 from neurotrack.results.runner import run_batch, run_scenario
 from neurotrack.scenarios import load_scenario
-from neurotrack.sim.budget import record_bytes, runs_that_fit
+from neurotrack.sim.budget import draw_bytes, record_bytes, runs_that_fit
 
 NAME = "wmr-mlp-computed-torque"
 
@@ -56,3 +56,20 @@ def test_the_command_line_refuses_it_in_one_line():
     done = subprocess.run([sys.executable, "-m", "neurotrack.cli", "run", NAME, "--set", "sim.t_final=1e9"],
                           capture_output=True, text=True, timeout=120)
     assert done.returncode == 2 and done.stderr.count("\n") == 1 and "sim.t_final" in done.stderr
+
+
+def test_a_sampled_run_counts_its_random_numbers_drawn_ahead():
+    """Every period's measurement noise and jitter draw is made before the loop: (records + 1) × periods a record ×
+    (measured values + 1) numbers, 0 for a continuous run; over the limit, one line names them."""
+    sampled = load_scenario("arm-pid", ["sim.mode=sampled", "sim.sample_time=0.01", "sim.record_dt=0.02",
+                                        "sim.t_final=2"]).loop
+    assert draw_bytes(sampled) == 101 * 2 * (4 + 1) * 8  # q and q̇ of two joints measured
+    assert draw_bytes(load_scenario("arm-pid", ["sim.t_final=2"]).loop) == 0
+    assert runs_that_fit(sampled, 10) == 10
+
+
+def test_a_sampled_run_whose_draws_do_not_fit_is_refused(monkeypatch):
+    loop = load_scenario("arm-pid", ["sim.mode=sampled", "sim.sample_time=0.01", "sim.t_final=2"]).loop
+    monkeypatch.setenv("NEUROTRACK_MAX_RECORD_MB", str((record_bytes(loop) + draw_bytes(loop) / 2) / 2**20))
+    with pytest.raises(ConfigError, match="of random numbers drawn ahead, more than the limit"):
+        runs_that_fit(loop)

@@ -206,15 +206,16 @@ def _calls(jaxpr, name: str) -> int:
 
 
 @pytest.mark.parametrize("stage_loop", [False, True])
-def test_the_continuous_program_holds_the_derivative_once_per_rk4_stage_and_one_record(stage_loop):
-    """Once before the scan, then in the step only: stages 2-4 (one loop, unrolled when lowered or not) and the
-    next step's k1; no recorded first step nor last record outside the loop (before: 5 and 2). The program's
-    size is what XLA compiles and what a warm start waits for while it is loaded."""
+def test_the_continuous_program_holds_the_derivative_once_and_one_record(stage_loop):
+    """One call, in the loop over a step's four stages (unrolled when lowered or not), the first step's k1 kept
+    for the record; no derivative before the scan or for the next step's k1 (before: 3), no recorded first step
+    nor last record outside the loop (before that: 5 and 2). The program's size is what XLA compiles and what a
+    warm start waits for while it is loaded."""
     simulate_mod = importlib.import_module("neurotrack.sim.simulate")
     loop = load_scenario("wmr-mlp-computed-torque", SHORT).loop
     with jax.enable_x64(True):
         jaxpr = jax.make_jaxpr(lambda lp: simulate_mod.run_loop(lp, stage_loop=stage_loop))(loop).jaxpr
-    assert _calls(jaxpr, "_derivative") == 3
+    assert _calls(jaxpr, "_derivative") == 1
     assert _calls(jaxpr, "_record") == 1
 
 
@@ -241,3 +242,53 @@ def test_latency_is_checked(sets, needle):
 
     with pytest.raises(ConfigError, match=needle.replace("[", r"\[").replace("]", r"\]")):
         load_scenario("arm-pid", sets)
+
+
+def _random_in_loops(jaxpr, inside: bool = False) -> tuple[int, int]:
+    """(random primitives outside any loop, inside one) in a jaxpr, its jits and loops included."""
+    out = loops = 0
+    for eqn in jaxpr.eqns:
+        if eqn.primitive.name.startswith("random_") or eqn.primitive.name == "threefry2x32":
+            loops, out = (loops + 1, out) if inside else (loops, out + 1)
+        in_loop = inside or eqn.primitive.name in ("scan", "while")
+        for p in eqn.params.values():
+            for sub in (p if isinstance(p, tuple | list) else (p,)):
+                inner = getattr(sub, "jaxpr", sub)
+                if hasattr(inner, "eqns"):
+                    o, i = _random_in_loops(inner, in_loop)
+                    out, loops = out + o, loops + i
+    return out, loops
+
+
+def test_the_sampled_program_holds_one_period_and_draws_its_random_numbers_before_its_loop():
+    """One record a chunk, the periods one loop over one copy of the period (before: the recorded first apart, and
+    the last record outside the loop), and no random number drawn in a loop (in the loop, their generation was
+    about half of what XLA compiled for a sampled batch)."""
+    simulate_mod = importlib.import_module("neurotrack.sim.simulate")
+    loop = load_scenario("arm-pid", ["sim.mode=sampled", "sim.sample_time=0.01", "sim.record_dt=0.02",
+                                     "sim.t_final=0.2", "sim.noise_std=0.01", "sim.jitter=0.5"]).loop
+    with jax.enable_x64(True):
+        jaxpr = jax.make_jaxpr(lambda lp: simulate_mod.run_loop(lp, stage_loop=True))(loop).jaxpr
+    assert _calls(jaxpr, "_record") == 1
+    outside, inside = _random_in_loops(jaxpr)
+    assert outside > 0 and inside == 0
+
+
+def test_the_numbers_drawn_ahead_are_each_periods_own():
+    """``_run_draws`` makes, in one pass, what each period draws from its keys (``period_draws``): bit for bit."""
+    from neurotrack.sim.period import period_draws
+
+    simulate_mod = importlib.import_module("neurotrack.sim.simulate")
+    loop = load_scenario("arm-pid", ["sim.mode=sampled", "sim.sample_time=0.01", "sim.record_dt=0.02",
+                                     "sim.t_final=0.2", "sim.noise_std=0.01", "sim.jitter=0.5"]).loop
+    s0 = loop.initial_state()
+    y = loop.plant.measure(s0["plant"])
+    with jax.enable_x64(True):
+        noise, jitter = jax.jit(simulate_mod._run_draws)(loop, s0)
+        one = jax.jit(lambda k: period_draws(loop, k, y))
+        assert jitter.shape == (11, 2)  # n_records + 1 chunks of two periods
+        for j, i in ((0, 0), (3, 1), (10, 1)):
+            n_k, u_k = one(jnp.int32(2 * j + i))
+            assert float(u_k) == float(jitter[j, i])
+            for a, b in zip(jax.tree_util.tree_leaves(n_k), jax.tree_util.tree_leaves(noise), strict=True):
+                np.testing.assert_array_equal(a, b[j, i])

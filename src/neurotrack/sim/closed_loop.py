@@ -120,15 +120,23 @@ class ClosedLoop:
             s["hold"] = jnp.zeros(len(self.plant.input_names))
         return s
 
-    def measure(self, x: Array, noise_key: Array | None = None) -> Any:
+    def measure(self, x: Array, noise_key: Array | None = None, noise: Any = None) -> Any:
         """What the controller reads of plant state ``x``: ``plant.measure``, plus ``sim.noise_std`` Gaussian noise
-        on every leaf when a key is given (the sampled run's, the environments' and the ROS robot's one draw)."""
+        on every leaf when a key is given (the sampled run's, the environments' and the ROS robot's one draw), or
+        ``sim.noise_std`` times ``noise``: standard normal draws made ahead (``measurement_noise``)."""
         y = self.plant.measure(x)
-        if noise_key is None:
+        if noise_key is not None:
+            noise = self.measurement_noise(noise_key, y)
+        if noise is None:
             return y
+        return jax.tree_util.tree_map(lambda a, z: a + self.sim.noise_std * z, y, noise)
+
+    @staticmethod
+    def measurement_noise(noise_key: Array, y: Any) -> Any:
+        """Standard normal draws shaped as measurement ``y``'s leaves, one key of ``noise_key`` a leaf."""
         leaves, treedef = jax.tree_util.tree_flatten(y)
         keys = jax.random.split(noise_key, len(leaves))
-        return jax.tree_util.tree_unflatten(treedef, [a + self.sim.noise_std * jax.random.normal(k, jnp.shape(a))
+        return jax.tree_util.tree_unflatten(treedef, [jax.random.normal(k, jnp.shape(a))
                                                       for a, k in zip(leaves, keys, strict=True)])
 
     def control(self, s: State, t: Array, noise_key: Array | None = None

@@ -3,7 +3,8 @@ the environments, the ROS 2 plant and the exported step are made of these pieces
 
 Period ``k`` starts at t = k·``sample_time``:
 
-* ``period_keys``: its measurement-noise and latency-jitter keys (seeded by ``sim.noise_seed``);
+* ``period_keys``: its measurement-noise and latency-jitter keys (seeded by ``sim.noise_seed``), and
+  ``period_draws`` the numbers drawn from them;
 * ``control``: ``controller.step`` on the measurement and the reference's view → ``plant.saturate`` (after an
   optional residual added to the controller's input), and the controller's own state advanced by its discrete
   ``update`` over ``sample_time`` (forward Euler by default);
@@ -36,6 +37,15 @@ def period_keys(loop: ClosedLoop, k: Array) -> tuple[Array, Array]:
     return noise_key, jitter_key
 
 
+def period_draws(loop: ClosedLoop, k: Array, y: Any) -> tuple[Any, Array]:
+    """The random numbers of period ``k`` from its ``period_keys``: standard normal measurement noise shaped as
+    measurement ``y`` (``ClosedLoop.measurement_noise``) and the latency jitter's U(0, 1) draw. The engine makes
+    every period's ahead of its loop, vectorized (in the loop they were half of a batch's compile time); the
+    numbers are those each period draws from its keys."""
+    noise_key, jitter_key = period_keys(loop, k)
+    return loop.measurement_noise(noise_key, y), jax.random.uniform(jitter_key)
+
+
 def control(loop: ClosedLoop, c: Any, y: Any, rv: RefView, residual: Array | None = None
             ) -> tuple[Array, Any, dict[str, Array]]:
     """(u, the controller's state one period later, its signals) from controller state ``c``, measurement ``y``
@@ -53,13 +63,16 @@ def _substeps(loop: ClosedLoop, field: Callable[[Array], Callable[[Any, Array], 
         0, loop.sim.substeps, lambda i, xx: rk4_step(field(i), xx, t + i * dt, dt, stage_loop=stage_loop), x)
 
 
-def hold_period(loop: ClosedLoop, s: State, u: Array, k: Array, stage_loop: bool = False) -> State:
+def hold_period(loop: ClosedLoop, s: State, u: Array, k: Array, stage_loop: bool = False,
+                jitter: Array | None = None) -> State:
     """Plant and reference of ``s`` moved over controller period ``k`` with ``u`` on zero-order hold: the new input
     takes over after a latency (``sim.latency`` plus a random part from ``period_keys``' jitter key, in whole
     substeps, at most the period), before that the last period's (``s["hold"]``) holds. Returns
-    ``{"plant", "ref", "hold": u}``; ``stage_loop``: see ``rk4_step``."""
+    ``{"plant", "ref", "hold": u}``; ``stage_loop``: see ``rk4_step``; ``jitter``: the period's U(0, 1) draw when made
+    ahead (``period_draws``)."""
     sim = loop.sim
-    late = sim.latency + jax.random.uniform(period_keys(loop, k)[1]) * sim.jitter
+    draw = jax.random.uniform(period_keys(loop, k)[1]) if jitter is None else jitter
+    late = sim.latency + draw * sim.jitter
     delay = jnp.floor(jnp.minimum(late, 1.0) * sim.substeps)
 
     def field(i: Array) -> Callable[[State, Array], State]:

@@ -3,7 +3,10 @@
 *continuous*: the controller is evaluated in every RK4 stage and its state integrated with the plant.
 *sampled*: every ``sample_time`` the controller reads the plant, its output is held (zero-order hold)
 while the plant and reference are integrated over ``sample_time/dt`` RK4 substeps, and its own state
-advances by its discrete ``update``.
+advances by its discrete ``update``; every period's random numbers (noise, jitter) are drawn before the loop.
+
+Each loop holds one copy of what it repeats (the derivative, a period, a record): the compiled program's size
+is what XLA's compile time follows (docs/benchmarks.md, the league's programs).
 
 Divergence (a non-finite state, or |plant state| > ``divergence_limit``) freezes the state; the
 result keeps every record before it and says when it happened.
@@ -24,8 +27,8 @@ from neurotrack.infra.interrupts import held_interrupts, raise_if_pending
 from neurotrack.references.base import RefView
 from neurotrack.sim import program_store
 from neurotrack.sim.closed_loop import ClosedLoop, State
-from neurotrack.sim.integrate import rk4_step
-from neurotrack.sim.period import control, diverged, hold_period, period_keys
+from neurotrack.sim.integrate import rk4_stages, where
+from neurotrack.sim.period import control, diverged, hold_period, period_draws
 
 Array = jax.Array
 Derivative = tuple[State, Array, dict[str, Array]]  # (ṡ, u, signals) at a state
@@ -40,37 +43,83 @@ def _record(loop: ClosedLoop, s: State, t: Array, u: Array, signals: dict[str, A
     return loop.record(s, t, u, signals, sdot)
 
 
-# Nested jits, each traced and lowered once for all its calls with the same types: the loop's derivative (the
-# first, the RK4 stages), a record, a continuous step and a sampled period (the recorded first of a record
-# chunk, the loop over the rest). XLA inlines them, so the program compiled is the one the calls traced one by
-# one give, and a scenario traces and lowers 2-4x faster, which is what a warm start without the program
-# store (the persistent compilation cache saves compiling, not tracing) spends most of its time on.
+# Nested jits, each traced and lowered once for all its calls with the same types: the loop's derivative and a
+# record. XLA inlines them, so the program compiled is the one the calls traced one by one give; a scenario
+# traces and lowers faster, which is what a warm start without the program store (the persistent compilation
+# cache saves compiling, not tracing) spends most of its time on.
 _derivative_shared = jax.jit(_derivative)
 _record_shared = jax.jit(_record)
 
 
-def _continuous_step(loop: ClosedLoop, s: State, d: Derivative, k: Array, stage_loop: bool
-                     ) -> tuple[State, Derivative]:
-    """One RK4 step from step ``k``, handed ``d`` = (ṡ, u, signals) at (s, k·dt); returns the next state and
-    its ``d``. The step's last evaluation of the derivative is the next step's first (its k1), so the program
-    holds the loop's derivative once per RK4 stage, not once more for a recorded first step."""
-    dt = loop.sim.dt
-    s_next = rk4_step(lambda x, tt: _derivative_shared(loop, x, tt)[0], s, k * dt, dt, k1=d[0],
-                      stage_loop=stage_loop)
-    return s_next, _derivative_shared(loop, s_next, (k + 1) * dt)
+def _continuous_steps(loop: ClosedLoop, s: State, k0: Array, stage_loop: bool) -> tuple[State, Derivative]:
+    """``sim.steps_per_record`` RK4 steps from step ``k0`` and (ṡ, u, signals) at their start (what the record at
+    step ``k0`` reads): a loop over the steps around ``rk4_stages``' loop over one evaluation of the derivative,
+    the first step's first kept. The program holds the loop's derivative once, where a k1 carried from the step
+    before held it three times (the stages, the next step's k1, the run's first)."""
+    h = loop.sim.dt
+
+    def rate_and_all(x: State, t: Array) -> tuple[State, Derivative]:
+        d = _derivative_shared(loop, x, t)
+        return d[0], d
+
+    def step(i: Array, carry: tuple[State, Derivative]) -> tuple[State, Derivative]:
+        x, first = carry
+        x1, d = rk4_stages(rate_and_all, x, (k0 + i) * h, h, stage_loop)
+        return x1, where(i == 0, d, first)
+
+    return jax.lax.fori_loop(0, loop.sim.steps_per_record, step, (s, _zeros(loop, s, _continuous_first)))
 
 
-def _sampled_step(loop: ClosedLoop, s: State, k: Array, stage_loop: bool) -> tuple[State, dict[str, Array]]:
-    """Controller period ``k`` (``neurotrack.sim.period``) and its record."""
+def _continuous_first(loop: ClosedLoop, s: State) -> Derivative:
+    return _derivative(loop, s, jnp.zeros(()))
+
+
+def _sampled_first(loop: ClosedLoop, s: State) -> tuple[Array, dict[str, Array]]:
+    rv = RefView(loop.reference, s["ref"], jnp.zeros(()))
+    return control(loop, s["ctrl"], loop.measure(s["plant"]), rv)[::2]
+
+
+def _zeros(loop: ClosedLoop, s: State, fn: Any) -> Any:
+    """Zeros shaped as ``fn(loop, s)``'s output (nothing is evaluated): the loops' first-kept carry."""
+    shapes = jax.eval_shape(lambda x: fn(loop, x), s)
+    return jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)
+
+
+def _sampled_period(loop: ClosedLoop, s: State, k: Array, draws: tuple[Any, Array], clean: Array,
+                    stage_loop: bool) -> tuple[State, tuple[Array, dict[str, Array]]]:
+    """Controller period ``k`` (``neurotrack.sim.period``) with its random numbers ``draws`` (``period_draws``), and
+    its input and signals (what its record reads); ``clean``: measured without noise (the run's last record)."""
     t = k * loop.sim.sample_time
     rv = RefView(loop.reference, s["ref"], t)
-    u, ctrl, signals = control(loop, s["ctrl"], loop.measure(s["plant"], period_keys(loop, k)[0]), rv)
-    rec = _record_shared(loop, s, t, u, signals)
-    return {**hold_period(loop, s, u, k, stage_loop), "ctrl": ctrl}, rec
+    y = where(clean, loop.measure(s["plant"]), loop.measure(s["plant"], noise=draws[0]))
+    u, ctrl, signals = control(loop, s["ctrl"], y, rv)
+    return {**hold_period(loop, s, u, k, stage_loop, jitter=draws[1]), "ctrl": ctrl}, (u, signals)
 
 
-_step_shared = jax.jit(_sampled_step, static_argnums=3)  # see _derivative_shared
-_continuous_step_shared = jax.jit(_continuous_step, static_argnums=4)
+def _sampled_steps(loop: ClosedLoop, s: State, k0: Array, draws: tuple[Any, Array], last: Array, stage_loop: bool
+                   ) -> tuple[State, tuple[Array, dict[str, Array]]]:
+    """``sim.steps_per_record`` controller periods from period ``k0`` (``draws``: theirs, one row a period) and the
+    first one's input and signals: one loop over one copy of the period (the first measured without noise when
+    ``last``: the run's last record)."""
+
+    def period(i: Array, carry: tuple) -> tuple:
+        x, first = carry
+        row = jax.tree_util.tree_map(lambda a: a[i], draws)
+        x1, out = _sampled_period(loop, x, k0 + i, row, last & (i == 0), stage_loop)
+        return x1, where(i == 0, out, first)
+
+    return jax.lax.fori_loop(0, loop.sim.steps_per_record, period, (s, _zeros(loop, s, _sampled_first)))
+
+
+def _run_draws(loop: ClosedLoop, s0: State) -> tuple[Any, Array]:
+    """Every period's random numbers (``period_draws``), made before the loop in one vectorized pass: one row a
+    record chunk (n_records + 1), one a period in it. Drawn in the loop, their generation (Threefry, the normal's
+    inverse error function) was about half of what XLA compiled for a sampled batch."""
+    sim = loop.sim
+    y = loop.plant.measure(s0["plant"])
+    ks = jnp.arange((sim.n_records + 1) * sim.steps_per_record, dtype=jnp.int32)
+    draws = jax.vmap(lambda k: period_draws(loop, k, y))(ks)
+    return jax.tree_util.tree_map(lambda a: a.reshape(sim.n_records + 1, sim.steps_per_record, *a.shape[1:]), draws)
 
 
 def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False, cut_every: int | None = None,
@@ -83,44 +132,37 @@ def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False
     changes the values; with neither, the traced program is the plain run's.
     """
     sim = loop.sim
-    m, h = sim.steps_per_record, sim.base_dt  # steps per record, seconds per step
+    m = sim.steps_per_record  # engine steps (RK4 steps or controller periods) per record
     s0 = loop.initial_state() if s0 is None else s0
     # strongly typed from the start, as the scan would make its carry after a first trace (the chunk traced once)
     s0 = jax.tree_util.tree_map(lambda x: jnp.asarray(x, dtype=jnp.result_type(x)), s0)
 
     n = sim.n_records
     continuous = sim.mode != "sampled"
-    # continuous: the derivative at the state, carried from step to step (see _continuous_step), and one chunk
-    # more, whose steps are dropped, for the last record: the program holds one record and one first derivative
-    d0 = _derivative_shared(loop, s0, jnp.zeros((), jnp.int32) * sim.dt) if continuous else ()
 
-    def chunk(carry: tuple, j: Array) -> tuple[tuple, dict[str, Array]]:
-        s, d, bad, j_bad = carry
+    def chunk(carry: tuple, xs: tuple) -> tuple[tuple, dict[str, Array]]:
+        (s, bad, j_bad), (j, draws) = carry, xs
         if cut_every:
             cut = (j % cut_every == 0) & (j > 0) & (j < n)
-            s, d = jax.tree_util.tree_map(lambda a: jnp.where(cut, jax.lax.stop_gradient(a), a), (s, d))
+            s = where(cut, jax.lax.stop_gradient(s), s)
         k0 = j * m
         if continuous:
+            s1, d = _continuous_steps(loop, s, k0, stage_loop)
             rec = _record_shared(loop, s, k0 * sim.dt, d[1], d[2], d[0])
-            s1, d1 = jax.lax.fori_loop(0, m, lambda i, x: _continuous_step_shared(loop, *x, k0 + i, stage_loop),
-                                       (s, d))
         else:
-            s1, rec = _step_shared(loop, s, k0, stage_loop)
-            s1, d1 = jax.lax.fori_loop(1, m, lambda i, x: _step_shared(loop, x, k0 + i, stage_loop)[0], s1), d
+            s1, (u, signals) = _sampled_steps(loop, s, k0, draws, j == n, stage_loop)
+            rec = _record_shared(loop, s, k0 * sim.sample_time, u, signals)
         now_bad = diverged(loop, s1) & (j < n)
         newly = now_bad & ~bad
         stay = bad | now_bad | (j == n)
-        keep = jax.tree_util.tree_map(lambda a, b: jnp.where(stay, a, b), (s, d), (s1, d1))
-        return (*keep, bad | now_bad, jnp.where(newly, j, j_bad)), rec
+        keep = where(stay, s, s1)
+        return (keep, bad | now_bad, jnp.where(newly, j, j_bad)), rec
 
-    init = (s0, d0, jnp.asarray(False), jnp.asarray(n, dtype=jnp.int32))
+    init = (s0, jnp.asarray(False), jnp.asarray(n, dtype=jnp.int32))
     body = jax.checkpoint(chunk) if remat else chunk
-    (s_end, _, bad, j_bad), recs = jax.lax.scan(body, init, jnp.arange(n + 1 if continuous else n, dtype=jnp.int32))
-    if not continuous:  # the last record: measured without noise
-        t_end = jnp.asarray(float(n * m * h))  # weakly typed, as a period's time
-        u, _, signals, _ = loop.control(s_end, t_end)
-        last = _record_shared(loop, s_end, t_end, u, signals)
-        recs = jax.tree_util.tree_map(lambda a, b: jnp.concatenate([a, b[None]]), recs, last)
+    # one chunk more than records, whose steps are dropped, for the last record (sampled: measured without noise)
+    draws = () if continuous else _run_draws(loop, s0)
+    (s_end, bad, j_bad), recs = jax.lax.scan(body, init, (jnp.arange(n + 1, dtype=jnp.int32), draws))
     return {"records": recs, "final": s_end, "diverged": bad, "diverged_record": j_bad}
 
 

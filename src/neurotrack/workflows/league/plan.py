@@ -18,7 +18,8 @@ from neurotrack.workflows.league.pool import map_jobs
 from neurotrack.workflows.league.spec import LeagueSpec, resolve
 from neurotrack.workflows.league.tuning import Tuned, doc_key
 
-ROW_VERSION = "league-rows/4"  # bump when the rows of a group are computed differently (4: on one device)
+ROW_VERSION = "league-rows/5"  # bump when the rows of a group are computed differently (4: on one device; 5: the
+# engine's one-copy loops and its random numbers drawn ahead, rounding-level moves)
 
 
 @dataclass
