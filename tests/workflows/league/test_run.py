@@ -144,3 +144,15 @@ def test_the_report_renders_a_league_directory(league, tmp_path):
     assert "two-link-arm" in page and "data:image/png;base64," in page  # its heatmap, inside the page
     for _, rec in cells.iterrows():
         assert fmt_interval(rec) in page
+
+
+def test_every_shipped_gain_group_runs_before_any_tuned_one():
+    """A pair's tuned group is its shipped group's programs: run after every shipped one, it loads what they stored
+    instead of a second worker compiling the same program at the same time. The order is otherwise kept."""
+    from types import SimpleNamespace
+
+    from neurotrack.workflows.league.run import compile_once_order
+
+    groups = [SimpleNamespace(name=f"{p}{'--tuned' * t}", entrant=SimpleNamespace(gains="tuned" if t else "shipped"))
+              for p in ("a", "b", "c") for t in (False, True)]
+    assert [g.name for g in compile_once_order(groups)] == ["a", "b", "c", "a--tuned", "b--tuned", "c--tuned"]

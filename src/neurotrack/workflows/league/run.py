@@ -84,6 +84,13 @@ def run_group(g: Group) -> tuple[list[dict[str, Any]], float, float, float]:
     return [r for r in rows if r is not None], compile_s, run_s, steps
 
 
+def compile_once_order(todo: list[Group]) -> list[Group]:
+    """The groups to run, every pair's shipped-gain group before any tuned-gain one. A pair's two groups are the
+    same programs (the gains are numbers, not structure): run side by side, two workers compiled each program at
+    once, each for itself; in this order the tuned groups load what the shipped ones stored."""
+    return sorted(todo, key=lambda g: g.entrant.gains == "tuned")
+
+
 def group_path(out: Path, g: Group) -> Path:
     return out / "groups" / f"{g.name}.parquet"
 
@@ -126,7 +133,7 @@ def run_league(spec: LeagueSpec, out: str | Path, console: Console | None = None
         tuned, meta, tune_s = tuned_gains(spec, groups, out, workers, console, scheduler)
         groups, untuned = with_tuned(groups, tuned, spec.gains)
         frames = {g.name: _done(group_path(out, g), g.key) for g in groups}
-        todo = [g for g in groups if frames[g.name] is None]
+        todo = compile_once_order([g for g in groups if frames[g.name] is None])
         columns = (TextColumn("league"), BarColumn(), MofNCompleteColumn(), TextColumn("groups"),
                    TimeElapsedColumn())
         with Progress(*columns, console=console, transient=False) as progress:
