@@ -54,12 +54,12 @@ INTRO = """
   law rejects within 12 V: on that path every law ends <<MECANUM_RANGE>> m off, the oracle <<MECANUM_ORACLE>> m. That
   cell measures the robot, not the laws; on the league's slower paths most tuned laws reject the same condition to
   millimetres.
-- **Times**: the line above is the last run into the league's directory. This league (2026-12-24, on the robots with
-  their torque limits): `--tune` took 1548 s for the 67 studies (32 trials × 6 training runs each; the Mecanum
-  robot's and the dynamic-NN robot's, whose documents did not change, came out bit for bit as before), and the 134
-  groups about 50 min for the first 110 (two worker processes, 2 cores shared with test runs), when a worker died (a
-  segfault in XLA's unwinder); the rerun resumed those and ran the last 24 in 477 s. A first, cold run of the whole
-  league at the shipped gains alone took 1440 s (2026-12-23; docs/benchmarks.md); a rerun resumes every study and
+- **Times**: the line above is the last run into the league's directory: this league, cold (every program
+  compiled, nothing resumed), two worker processes on 2 cores, 2026-12-24 ("6509b68-dirty" above: that commit with
+  the order of its groups that the next one commits, `run.compile_once_order`; a group's rows do not depend on
+  it). The tuned gains it runs were made by `--tune` (2026-12-24, on the robots with their torque limits): 1548 s
+  for the 67 studies (32 trials × 6 training runs each). The shipped gains alone, cold, took 1440 s before the
+  engine's loops held one copy of their body (2026-12-23; docs/benchmarks.md); a rerun resumes every study and
   group whose inputs did not change.
 - **What the tuning shows**: tuned alike, the classical laws gain the most (a decade or two of steady error on most
   robots), and the tuned `<<LEAD>>` has the lowest median in <<LOWEST>>; no

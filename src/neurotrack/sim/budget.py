@@ -5,8 +5,8 @@ bytes, and a batch that for each of its runs. A sampled run also holds every per
 before its loop (``neurotrack.sim.simulate``): (n_records + 1) × periods a record × (measurement + 1) × 8
 bytes. ``--set sim.t_final=1e6`` at the default 10 ms would ask for gigabytes, ``1e9`` for more than a 32-bit
 step counter holds: both are refused here with one line naming ``sim.t_final``/``sim.record_dt`` and the size,
-before tracing. Batches larger than the limit run in
-sub-batches that fit. The limit is a quarter of this machine's memory, or ``NEUROTRACK_MAX_RECORD_MB``.
+before tracing. Batches larger than the limit run in sub-batches that fit. The limit is a quarter of this
+machine's memory, or ``NEUROTRACK_MAX_RECORD_MB``.
 """
 
 from __future__ import annotations

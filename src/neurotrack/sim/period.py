@@ -40,8 +40,8 @@ def period_keys(loop: ClosedLoop, k: Array) -> tuple[Array, Array]:
 def period_draws(loop: ClosedLoop, k: Array, y: Any) -> tuple[Any, Array]:
     """The random numbers of period ``k`` from its ``period_keys``: standard normal measurement noise shaped as
     measurement ``y`` (``ClosedLoop.measurement_noise``) and the latency jitter's U(0, 1) draw. The engine makes
-    every period's ahead of its loop, vectorized (in the loop they were half of a batch's compile time); the
-    numbers are those each period draws from its keys."""
+    every period's ahead of its loop, vectorized (drawn in the loop, they made a sampled batch's program far
+    longer to compile: docs/benchmarks.md); the numbers are those each period draws from its keys."""
     noise_key, jitter_key = period_keys(loop, k)
     return loop.measurement_noise(noise_key, y), jax.random.uniform(jitter_key)
 

@@ -114,7 +114,7 @@ def _sampled_steps(loop: ClosedLoop, s: State, k0: Array, draws: tuple[Any, Arra
 def _run_draws(loop: ClosedLoop, s0: State) -> tuple[Any, Array]:
     """Every period's random numbers (``period_draws``), made before the loop in one vectorized pass: one row a
     record chunk (n_records + 1), one a period in it. Drawn in the loop, their generation (Threefry, the normal's
-    inverse error function) was about half of what XLA compiled for a sampled batch."""
+    inverse error function) was repeated in the period loop's program, which XLA then compiled far longer."""
     sim = loop.sim
     y = loop.plant.measure(s0["plant"])
     ks = jnp.arange((sim.n_records + 1) * sim.steps_per_record, dtype=jnp.int32)
