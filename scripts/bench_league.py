@@ -27,17 +27,18 @@ import tempfile
 import time
 from pathlib import Path
 
-SELECT: list[str] = []   # --plants / --gains, passed to every league run
-SOURCE: dict[str, str] = {}  # PYTHONPATH of a run of the code before (--before)
 
-
-def league(out: Path, cache: Path, quick: bool, workers: int | None, scheduler: str | None = None) -> dict:
-    cmd = [sys.executable, "-m", "neurotrack.cli", "league", "--out", str(out), "--no-plots", *SELECT]
+def league(out: Path, cache: Path, quick: bool, workers: int | None, scheduler: str | None = None,
+           select: tuple[str, ...] = (), source: Path | None = None) -> dict:
+    """One ``neurotrack league`` process, its programs in ``cache``; ``select``: the --plants / --gains options,
+    ``source``: a source tree to run instead of this one (the code before)."""
+    cmd = [sys.executable, "-m", "neurotrack.cli", "league", "--out", str(out), "--no-plots", *select]
     cmd += ["--quick"] if quick else []
     cmd += ["--workers", str(workers)] if workers and not scheduler else []
     cmd += ["--scheduler", scheduler] if scheduler else []
     t = time.perf_counter()
-    subprocess.run(cmd, check=True, env={**os.environ, "NEUROTRACK_CACHE_DIR": str(cache), **SOURCE},
+    before = {"PYTHONPATH": str(source.resolve())} if source is not None else {}
+    subprocess.run(cmd, check=True, env={**os.environ, "NEUROTRACK_CACHE_DIR": str(cache), **before},
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     wall = time.perf_counter() - t
     summary = json.loads((out / "league.json").read_text())
@@ -80,9 +81,9 @@ def dask_cluster(root: Path, cache: Path, workers: int):
                 os.killpg(proc.pid, 9)
 
 
-def dask_league(root: Path, name: str, cache: Path, quick: bool, workers: int) -> dict:
+def dask_league(root: Path, name: str, cache: Path, quick: bool, workers: int, select: tuple[str, ...]) -> dict:
     with dask_cluster(root, cache, workers) as address:
-        return league(root / name, cache, quick, None, address)
+        return league(root / name, cache, quick, None, address, select)
 
 
 def main() -> int:
@@ -97,32 +98,31 @@ def main() -> int:
     ap.add_argument("--before", type=Path, default=None, help="a source tree: its cold league first, side by side")
     ap.add_argument("--out", type=Path, default=Path("docs/bench/league.md"))
     args = ap.parse_args()
-    SELECT.extend([*(["--plants", ",".join(args.plants)] if args.plants else []),
-                   *(["--gains", args.gains] if args.gains else [])])
+    select = (*(["--plants", ",".join(args.plants)] if args.plants else []),
+              *(["--gains", args.gains] if args.gains else []))
     runs = []
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         here = f"{args.workers or 'default'} worker processes"
         cache = args.warm_cache or root / "cache"
         if args.before is not None:
-            SOURCE["PYTHONPATH"] = str(args.before.resolve())
             runs.append((f"cold, the code before ({args.before}), {here}",
-                         league(root / "before", root / "cache-before", args.quick, args.workers)))
-            SOURCE.clear()
+                         league(root / "before", root / "cache-before", args.quick, args.workers, None, select,
+                                args.before)))
         if args.warm_cache is None:
             runs.append((f"cold (every program compiled), {here}", league(root / "cold", cache, args.quick,
-                                                                           args.workers)))
+                                                                           args.workers, None, select)))
         runs.append((f"warm (programs from the store), {here}", league(root / "warm", cache, args.quick,
-                                                                        args.workers)))
+                                                                        args.workers, None, select)))
         for n in args.dask:  # a cache of its own (not ``cache``, which the warm-only runs below read)
             dask_cache = root / f"cache-dask{n}"
             for phase in ("cold", "warm"):
                 runs.append((f"{phase}, Dask cluster of {n} workers",
-                             dask_league(root, f"dask{n}-{phase}", dask_cache, args.quick, n)))
+                             dask_league(root, f"dask{n}-{phase}", dask_cache, args.quick, n, select)))
         for n in args.warm_only_dask:
             runs.append((f"warm, Dask cluster of {n} workers", dask_league(root, f"dask{n}-warm-only", cache,
-                                                                            args.quick, n)))
-    what = " ".join(["neurotrack league", *(["--quick"] if args.quick else []), *SELECT])
+                                                                            args.quick, n, select)))
+    what = " ".join(["neurotrack league", *(["--quick"] if args.quick else []), *select])
     lines = [f"# {what}: cold and warm", "",
              f"{platform.node()}, {os.cpu_count()} CPU cores, {time.strftime('%Y-%m-%d')}; "
              f"`python {' '.join(sys.argv)}`", "",

@@ -2,14 +2,23 @@
 from the truth, the one-way layers, the engine's nested jits): the final plant states recorded on main at
 d8475db, to 1e-12 (a scenario whose defaults changed since is pinned where it changed, and the settings it had
 then kept as a named variant, pinned to d8475db's state). A rewrite that only rounds differently (e.g. r/√s
-becoming r·rsqrt(s)) moves the chaotic and the long runs by far more than that, and fails here."""
+becoming r·rsqrt(s)) moves the chaotic and the long runs by far more than that, and fails here.
+
+The host's vector instructions round differently too: XLA compiles for the CPU it runs on, and on an AVX-512 host
+mecanum-tlnac ends 7.7e-9 from where it does with AVX2 code (seen on an AMD EPYC, 2026-12-24). The states were
+recorded with AVX2 code, so each run is made in a process whose XLA is held to AVX2 (``--xla_cpu_max_isa``): the
+test checks the code, not the machine it runs on."""
 
 from __future__ import annotations
 
+import json
+import os
+import platform
+import subprocess
+import sys
+
 import numpy as np
 import pytest
-
-from neurotrack.results.runner import run_scenario
 
 FINAL_PLANT_STATE = {
     "mecanum-tlnac": [
@@ -58,9 +67,23 @@ FINAL_PLANT_STATE = {
 }
 
 
+_FINAL_STATE = ("import json, sys, numpy as np; from neurotrack.results.runner import run_scenario; "
+                "print(json.dumps(np.asarray(run_scenario(sys.argv[1]).final_state['plant']).tolist()))")
+
+
+def final_state_with_avx2_code(name: str) -> list[float]:
+    """Scenario ``name``'s final plant state, run in a process whose XLA emits no instruction beyond AVX2."""
+    flags = f"{os.environ.get('XLA_FLAGS', '')} --xla_cpu_max_isa=AVX2".strip()
+    done = subprocess.run([sys.executable, "-c", _FINAL_STATE, name], env={**os.environ, "XLA_FLAGS": flags},
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return json.loads(done.stdout.splitlines()[-1])
+
+
 @pytest.mark.slow
+@pytest.mark.skipif(platform.machine().lower() not in ("x86_64", "amd64"), reason="the states were recorded with "
+                    "x86-64 (AVX2) code")
 @pytest.mark.parametrize("name", sorted(FINAL_PLANT_STATE))
 def test_the_published_run_ends_where_it_did(name):
-    res = run_scenario(name)
-    final = np.asarray(res.final_state["plant"])
+    final = np.asarray(final_state_with_avx2_code(name))
     np.testing.assert_allclose(final, FINAL_PLANT_STATE[name], rtol=1e-12, atol=1e-15)

@@ -262,8 +262,8 @@ def _random_in_loops(jaxpr, inside: bool = False) -> tuple[int, int]:
 
 def test_the_sampled_program_holds_one_period_and_draws_its_random_numbers_before_its_loop():
     """One record a chunk, the periods one loop over one copy of the period (before: the recorded first apart, and
-    the last record outside the loop), and no random number drawn in a loop (in the loop, their generation was
-    about half of what XLA compiled for a sampled batch)."""
+    the last record outside the loop), and no random number drawn in a loop (their generation, repeated in the
+    loop's program, lengthened its compile: docs/benchmarks.md)."""
     simulate_mod = importlib.import_module("neurotrack.sim.simulate")
     loop = load_scenario("arm-pid", ["sim.mode=sampled", "sim.sample_time=0.01", "sim.record_dt=0.02",
                                      "sim.t_final=0.2", "sim.noise_std=0.01", "sim.jitter=0.5"]).loop
@@ -292,3 +292,28 @@ def test_the_numbers_drawn_ahead_are_each_periods_own():
             assert float(u_k) == float(jitter[j, i])
             for a, b in zip(jax.tree_util.tree_leaves(n_k), jax.tree_util.tree_leaves(noise), strict=True):
                 np.testing.assert_array_equal(a, b[j, i])
+
+
+def test_runs_that_differ_only_in_what_the_run_does_not_read_share_one_program():
+    """The steady window (read by the metrics after the run) and a continuous run's sample_time are not the
+    program: a run that differs only there is compiled once, records the same, and is still judged on its own
+    window; a sampled run's sample_time is the program."""
+    simulate_mod = importlib.import_module("neurotrack.sim.simulate")
+    base = ["sim.t_final=0.3", "sim.record_dt=0.01", "sim.dt=0.005"]
+    first = run_scenario("arm-pid", base)
+    other = run_scenario("arm-pid", [*base, "sim.steady_fraction=0.5", "sim.sample_time=0.02"])
+    assert other.compile_time_s == 0.0  # the in-process cache's: the same program
+    np.testing.assert_array_equal(other["q1"], first["q1"])
+    assert other.steady_window == (0.15, 0.3) and first.steady_window != other.steady_window
+    n = len(simulate_mod._COMPILED)
+    run_scenario("arm-pid", [*base, "sim.mode=sampled", "sim.sample_time=0.01"])
+    run_scenario("arm-pid", [*base, "sim.mode=sampled", "sim.sample_time=0.005"])
+    assert len(simulate_mod._COMPILED) >= n + 2  # a sampled run's period is its program
+
+
+def test_the_run_view_of_the_settings_keeps_every_count_the_run_reads():
+    sim = load_scenario("wmr-mlp-computed-torque", ["sim.t_final=2.7", "sim.record_dt=0.03"]).loop.sim
+    run = sim.as_run()
+    assert (run.n_records, run.steps_per_record, run.substeps, run.dt, run.mode) == \
+        (sim.n_records, sim.steps_per_record, sim.substeps, sim.dt, sim.mode)
+    assert run.steady_fraction == 1.0 / 3.0 and run.sample_time == sim.dt

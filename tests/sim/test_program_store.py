@@ -50,6 +50,14 @@ def test_the_key_covers_the_program_and_not_the_values():
     assert base not in changed and len(changed) == 5
 
 
+def test_another_cpu_is_another_key(monkeypatch):
+    """XLA:CPU compiles for the host's instruction set: a store a cluster's machines share must not hand one's
+    AVX-512 program to another's AVX2."""
+    base = _key()
+    monkeypatch.setattr(program_store, "host_cpu", lambda: "x86_64\nflags: fpu sse sse2 avx avx2 fma")
+    assert _key() != base
+
+
 def test_what_cannot_be_keyed_is_not_stored():
     @jax.tree_util.register_pytree_node_class
     class Local:  # defined in a function: its behaviour may hang on values no file shows

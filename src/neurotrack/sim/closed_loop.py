@@ -7,6 +7,7 @@ truth; the controller holds its own model of it (``controller.model``) and reads
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import jax
@@ -98,6 +99,16 @@ class SimSettings:
     def n_records(self) -> int:
         return max(1, round(self.t_final / (self.base_dt * self.steps_per_record)))
 
+    def as_run(self) -> SimSettings:
+        """These settings as the engine's run reads them: the options it does not read set alike (the steady
+        window, which the metrics read after the run; a continuous run's ``sample_time``; ``t_final`` and
+        ``record_dt`` as the whole steps they come to), so runs that differ only there are one compiled program
+        (the league's robots from different papers' scenarios, a run 40 s long however it was written)."""
+        step = self.steps_per_record * self.base_dt
+        return dataclasses.replace(
+            self, steady_fraction=1.0 / 3.0, sample_time=self.sample_time if self.mode == "sampled" else self.dt,
+            record_dt=step, t_final=self.n_records * step)
+
 
 @system
 class ClosedLoop:
@@ -111,6 +122,10 @@ class ClosedLoop:
     def __post_init__(self) -> None:
         if self.controller.model is None:  # a loop built by hand: the controller believes the plant as given
             object.__setattr__(self, "controller", self.controller.with_model(self.plant))
+
+    def as_run(self) -> ClosedLoop:
+        """This loop with its settings as the engine's run reads them (``SimSettings.as_run``)."""
+        return dataclasses.replace(self, sim=self.sim.as_run())
 
     def initial_state(self) -> State:
         x0 = self.plant.initial_state()

@@ -21,6 +21,11 @@ def where(pred: Any, x: Tree, y: Tree) -> Tree:
     return jax.tree_util.tree_map(lambda xi, yi: jnp.where(pred, xi, yi), x, y)
 
 
+def zeros_shaped(f: Callable[..., Any], *args: Any) -> Any:
+    """Zeros shaped as ``f(*args)``'s output, ``f`` traced but not evaluated: a loop's first-kept carry."""
+    return jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), jax.eval_shape(f, *args))
+
+
 def rk4_step(f: Callable[[Tree, Any], Tree], s: Tree, t: Any, h: float, k1: Tree | None = None,
              stage_loop: bool = False) -> Tree:
     """One RK4 step of ṡ = f(s, t); ``k1`` may be passed when the caller already evaluated f(s, t).
@@ -50,8 +55,7 @@ def rk4_stages(f: Callable[[Tree, Any], tuple[Tree, Any]], s: Tree, t: Any, h: f
     input and signals at the step's start, for its record). The arithmetic is ``rk4_step``'s, in its order.
     A program holding f once compiles faster than one with k1 apart; the stage points are selected, which costs
     a batch a few per cent of its run (docs/benchmarks.md, the league's programs)."""
-    shapes = jax.eval_shape(f, s, t)
-    rate0, aux0 = jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)
+    rate0, aux0 = zeros_shaped(f, s, t)
 
     def stage(i: Any, carry: tuple[Tree, Tree, Any]) -> tuple[Tree, Tree, Any]:
         k, acc, first = carry

@@ -12,8 +12,9 @@ determines that program instead:
 * the code that traces it: the content of every file of each package a node's class comes from (all of
   neurotrack for its own classes, a plug-in's package for its) and of every module imported from outside
   the standard library and site-packages (the user's scripts, a plug-in's helpers);
-* the precision, the versions of Python, JAX, jaxlib and NumPy, JAX's configuration, ``XLA_FLAGS`` and the
-  devices.
+* the precision, the versions of Python, JAX, jaxlib and NumPy, JAX's configuration, ``XLA_FLAGS``, the
+  devices and the host's CPU (its model and instruction-set flags: XLA:CPU compiles for the CPU it runs on, so
+  a store shared by machines, a home directory a cluster mounts, must not hand AVX-512 code to an AVX2 host).
 
 What cannot be keyed safely is not stored, and runs through JAX as before: a class defined in a function or
 in code without a file (a notebook cell), an option that is not plain data (a string, number, flag or a
@@ -39,6 +40,7 @@ import contextlib
 import functools
 import hashlib
 import os
+import platform
 import sys
 import sysconfig
 from collections.abc import Iterator
@@ -144,6 +146,23 @@ def code_fingerprint(modules: set[str]) -> str:
     return "\n".join(parts)
 
 
+@functools.cache
+def host_cpu() -> str:
+    """The host's CPU as XLA:CPU compiles for it: the architecture, and on Linux the first processor's model and
+    instruction-set flags (``/proc/cpuinfo``)."""
+    lines = [platform.machine(), platform.processor()]
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8", errors="replace") as f:
+            info = f.read().split("\n\n", 1)[0]
+    except OSError:
+        return "\n".join(lines)
+    for line in info.splitlines():
+        key, _, value = line.partition(":")
+        if key.strip() in ("model name", "flags", "Features", "CPU part"):
+            lines.append(f"{key.strip()}: {value.strip()}")
+    return "\n".join(lines)
+
+
 def _environment() -> str:
     import jaxlib
 
@@ -151,7 +170,7 @@ def _environment() -> str:
     config = repr(sorted((k, v) for k, v in jax.config.values.items() if k != "jax_compilation_cache_dir"))
     return "\n".join([f"format {stored_programs.FORMAT}", sys.version, jax.__version__, jaxlib.__version__,
                       np.__version__, os.environ.get("XLA_FLAGS", ""), jax.default_backend(), str(len(devices)),
-                      devices[0].device_kind, config])
+                      devices[0].device_kind, config, host_cpu()])
 
 
 def program_key(fn: Any, args: tuple, precision: str) -> str | None:

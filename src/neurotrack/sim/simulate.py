@@ -27,7 +27,7 @@ from neurotrack.infra.interrupts import held_interrupts, raise_if_pending
 from neurotrack.references.base import RefView
 from neurotrack.sim import program_store
 from neurotrack.sim.closed_loop import ClosedLoop, State
-from neurotrack.sim.integrate import rk4_stages, where
+from neurotrack.sim.integrate import rk4_stages, where, zeros_shaped
 from neurotrack.sim.period import control, diverged, hold_period, period_draws
 
 Array = jax.Array
@@ -67,22 +67,8 @@ def _continuous_steps(loop: ClosedLoop, s: State, k0: Array, stage_loop: bool) -
         x1, d = rk4_stages(rate_and_all, x, (k0 + i) * h, h, stage_loop)
         return x1, where(i == 0, d, first)
 
-    return jax.lax.fori_loop(0, loop.sim.steps_per_record, step, (s, _zeros(loop, s, _continuous_first)))
-
-
-def _continuous_first(loop: ClosedLoop, s: State) -> Derivative:
-    return _derivative(loop, s, jnp.zeros(()))
-
-
-def _sampled_first(loop: ClosedLoop, s: State) -> tuple[Array, dict[str, Array]]:
-    rv = RefView(loop.reference, s["ref"], jnp.zeros(()))
-    return control(loop, s["ctrl"], loop.measure(s["plant"]), rv)[::2]
-
-
-def _zeros(loop: ClosedLoop, s: State, fn: Any) -> Any:
-    """Zeros shaped as ``fn(loop, s)``'s output (nothing is evaluated): the loops' first-kept carry."""
-    shapes = jax.eval_shape(lambda x: fn(loop, x), s)
-    return jax.tree_util.tree_map(lambda a: jnp.zeros(a.shape, a.dtype), shapes)
+    first = zeros_shaped(lambda x: rate_and_all(x, k0 * h)[1], s)
+    return jax.lax.fori_loop(0, loop.sim.steps_per_record, step, (s, first))
 
 
 def _sampled_period(loop: ClosedLoop, s: State, k: Array, draws: tuple[Any, Array], clean: Array,
@@ -91,7 +77,8 @@ def _sampled_period(loop: ClosedLoop, s: State, k: Array, draws: tuple[Any, Arra
     its input and signals (what its record reads); ``clean``: measured without noise (the run's last record)."""
     t = k * loop.sim.sample_time
     rv = RefView(loop.reference, s["ref"], t)
-    y = where(clean, loop.measure(s["plant"]), loop.measure(s["plant"], noise=draws[0]))
+    noise = where(clean, jax.tree_util.tree_map(jnp.zeros_like, draws[0]), draws[0])
+    y = loop.measure(s["plant"], noise=noise)
     u, ctrl, signals = control(loop, s["ctrl"], y, rv)
     return {**hold_period(loop, s, u, k, stage_loop, jitter=draws[1]), "ctrl": ctrl}, (u, signals)
 
@@ -108,7 +95,9 @@ def _sampled_steps(loop: ClosedLoop, s: State, k0: Array, draws: tuple[Any, Arra
         x1, out = _sampled_period(loop, x, k0 + i, row, last & (i == 0), stage_loop)
         return x1, where(i == 0, out, first)
 
-    return jax.lax.fori_loop(0, loop.sim.steps_per_record, period, (s, _zeros(loop, s, _sampled_first)))
+    row0 = jax.tree_util.tree_map(lambda a: a[0], draws)
+    first = zeros_shaped(lambda x: _sampled_period(loop, x, k0, row0, last, stage_loop)[1], s)
+    return jax.lax.fori_loop(0, loop.sim.steps_per_record, period, (s, first))
 
 
 def _run_draws(loop: ClosedLoop, s0: State) -> tuple[Any, Array]:
@@ -227,7 +216,8 @@ def _timed(fn: Any, loop: ClosedLoop, s0: State, layout: tuple[int, ...] = ()) -
     block) or (blocks, block); ``fn`` then runs one block (the devices' share with several devices, when it
     is pmapped over the first axis), once per block."""
     precision = loop.sim.precision
-    args = (to_precision(loop, precision), to_precision(s0, precision))
+    # the settings as the run reads them: runs that differ only in what it does not read share the program
+    args = (to_precision(loop.as_run(), precision), to_precision(s0, precision))
     n = np.shape(jax.tree_util.tree_leaves(s0)[0])[0] if layout else 0
     blocks = [args]
     if layout:
@@ -261,6 +251,7 @@ def _initial_stacked(loops: ClosedLoop) -> State:
 def _initial_float64(fn: Any, loops: ClosedLoop) -> State:
     """The initial state(s) in float64, whatever the run's precision and the interpreter's default: ``fn``
     compiled once per structure, as the run is (through the program store when it is on)."""
+    loops = loops.as_run()
     exe, _ = compiled(fn, loops, precision="float64")
     with jax.enable_x64(True):
         return exe(loops)
