@@ -95,8 +95,10 @@ def _sampled_steps(loop: ClosedLoop, s: State, k0: Array, draws: tuple[Any, Arra
         x1, out = _sampled_period(loop, x, k0 + i, row, last & (i == 0), stage_loop)
         return x1, where(i == 0, out, first)
 
-    row0 = jax.tree_util.tree_map(lambda a: a[0], draws)
-    first = zeros_shaped(lambda x: _sampled_period(loop, x, k0, row0, last, stage_loop)[1], s)
+    # shaped by the controller's step alone: tracing the whole period for its shape cost a sampled program
+    # 0.3-0.5 s more to trace (the Mecanum robot's: 0.75-0.80 -> 1.05-1.35 s)
+    first = zeros_shaped(lambda x: control(loop, x["ctrl"], loop.measure(x["plant"]),
+                                           RefView(loop.reference, x["ref"], k0 * loop.sim.sample_time))[::2], s)
     return jax.lax.fori_loop(0, loop.sim.steps_per_record, period, (s, first))
 
 
