@@ -11,6 +11,7 @@ import pytest
 
 from neurotrack.controllers.base import Controller
 from neurotrack.description import param, system
+from neurotrack.infra.errors import ConfigError
 from neurotrack.plants.base import Plant
 from neurotrack.references.paths import Line
 from neurotrack.registry import register
@@ -317,3 +318,25 @@ def test_the_run_view_of_the_settings_keeps_every_count_the_run_reads():
     assert (run.n_records, run.steps_per_record, run.substeps, run.dt, run.mode) == \
         (sim.n_records, sim.steps_per_record, sim.substeps, sim.dt, sim.mode)
     assert run.steady_fraction == 1.0 / 3.0 and run.sample_time == sim.dt
+
+
+def test_a_run_without_its_lyapunov_record_records_the_rest_alike_from_a_smaller_program():
+    """``sim.record_lyapunov = false`` drops V (a diagnostic on the true plant the law never reads) from the
+    records and from the program; every other record is the same, bit for bit; V̇ without V is refused."""
+    simulate_mod = importlib.import_module("neurotrack.sim.simulate")
+    base = ["sim.t_final=0.5", "sim.record_dt=0.01"]
+    with_v = run_scenario("wmr-mlp-computed-torque", base)
+    without = run_scenario("wmr-mlp-computed-torque", [*base, "sim.record_lyapunov=false"])
+    assert "lyapunov" in with_v.signals and "lyapunov" not in without.signals
+    assert set(without.signals) == set(with_v.signals) - {"lyapunov"}
+    for name in without.signals:
+        np.testing.assert_array_equal(without[name], with_v[name])
+
+    def equations(overrides):
+        loop = load_scenario("wmr-mlp-computed-torque", [*base, *overrides]).loop
+        return len(str(jax.make_jaxpr(lambda lp, s: simulate_mod.run_loop(lp, s, stage_loop=True))(
+            loop, loop.initial_state())).splitlines())
+
+    assert equations(["sim.record_lyapunov=false"]) < 0.9 * equations([])
+    with pytest.raises(ConfigError, match=r"sim\.lyapunov_rate: needs sim\.record_lyapunov"):
+        load_scenario("wmr-mlp-computed-torque", ["sim.record_lyapunov=false", "sim.lyapunov_rate=true"])

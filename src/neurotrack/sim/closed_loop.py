@@ -36,6 +36,9 @@ class SimSettings:
     record_dt: float = option(0.01, check="positive", doc="spacing of recorded samples, s")
     steady_fraction: float = option(1.0 / 3.0, check="positive", doc="steady window: the last fraction")
     divergence_limit: float = param(1e6, check="positive", doc="|plant state| beyond this is divergence")
+    record_lyapunov: bool = option(True, doc="record the controller's Lyapunov candidate (evaluated on the true "
+                                             "plant, a diagnostic the law never reads); off for runs judged on "
+                                             "tracking and effort alone, whose program it is then not part of")
     lyapunov_rate: bool = option(False, doc="record V̇ along the vector field (jvp; continuous mode only: "
                                             "sampled, V's per-period change is the recorded lyapunov's)")
     precision: str = option("float64", choices=("float64", "float32"),
@@ -59,6 +62,8 @@ class SimSettings:
         if abs(simulated - self.t_final) > 1e-9 * max(self.t_final, 1.0):  # a run ends on a recorded instant
             raise ConfigError(f"{where}.t_final: {self.t_final:g} s is not a whole number of record_dt = "
                               f"{self.record_dt:g} s (the run would end at {simulated:g} s)")
+        if self.lyapunov_rate and not self.record_lyapunov:
+            raise ConfigError(f"{where}.lyapunov_rate: needs sim.record_lyapunov = true (V̇ is V's rate)")
         if self.mode == "sampled" and self.lyapunov_rate:
             # a sampled controller's state jumps once a period: V has no rate, only a change per period
             raise ConfigError(f"{where}.lyapunov_rate: needs sim.mode = 'continuous'; in sampled mode record "
@@ -205,9 +210,10 @@ class ClosedLoop:
         unit = {s.name: s.unit for s in plant}
         errors = tuple(Signal(f"e_{n}", unit.get(n, declared_unit(self.plant, n)), "error", of=n)
                        for n in self.plant.tracked_names)
-        lyapunov = (Signal("lyapunov", MIXED, "lyapunov"),
-                    *((Signal("lyapunov_dot", MIXED, "lyapunov", of="lyapunov"),)
-                      if self.sim.lyapunov_rate and self.sim.mode != "sampled" else ()))
+        lyapunov = ((Signal("lyapunov", MIXED, "lyapunov"),
+                     *((Signal("lyapunov_dot", MIXED, "lyapunov", of="lyapunov"),)
+                       if self.sim.lyapunov_rate and self.sim.mode != "sampled" else ()))
+                    if self.sim.record_lyapunov else ())
         reference, controller = self.reference.declared_signals(), self.controller.declared_signals()
         if recorded is not None:   # what the reference and the controller declare is theirs, not the plant's
             names = {s.name for s in (*reference, *controller)}
@@ -239,13 +245,14 @@ class ClosedLoop:
 
     def record(self, s: State, t: Array, u: Array, signals: dict[str, Array],
                sdot: State | None = None) -> dict[str, Array]:
-        """The named scalar signals of one recorded instant: ``plant_record``'s, the controller's, its Lyapunov."""
+        """The named scalar signals of one recorded instant: ``plant_record``'s, the controller's, its Lyapunov
+        candidate (unless ``sim.record_lyapunov`` is off)."""
         rec = self.plant_record(s, t, u)
         rec.update(signals)
         if sdot is not None and self.sim.lyapunov_rate:
             t = jnp.asarray(t, float)
             V, Vdot = jax.jvp(self.lyapunov, (s, t), (sdot, jnp.ones_like(t)))
             rec["lyapunov"], rec["lyapunov_dot"] = V, Vdot
-        else:
+        elif self.sim.record_lyapunov:
             rec["lyapunov"] = self.lyapunov(s, t)
         return {k: jnp.asarray(v, float) for k, v in rec.items()}

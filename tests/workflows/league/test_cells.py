@@ -102,3 +102,9 @@ def test_a_peak_in_other_coordinates_is_left_out_and_a_limit_never_loosened():
     tight = Peaks(force=peaks.force, input=(2.0, 5.0, 4.0, 3.0))
     pairs, _ = cell_overrides(e, base, cat.conditions["saturation"], cat.seeded, tight, cell_rng(0, e, "p", "s", 0))
     assert dict(pairs)["plant.supply"] == pytest.approx(6.0)
+
+
+def test_a_cell_does_not_record_the_lyapunov_candidate_which_no_row_reads(arm):
+    _, _, sc, _ = _cell(arm, "pid", "nominal")
+    assert sc.loop.sim.record_lyapunov is False
+    assert "lyapunov" not in sc.loop.signal_names()

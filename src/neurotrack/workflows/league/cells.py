@@ -138,8 +138,15 @@ def _draw(value: Any, rng: np.random.Generator) -> Any:
     return value
 
 
+# The league judges tracking and effort: the Lyapunov candidate, which no row reads, is not recorded (its
+# evaluation on the true plant is 10-30 % of a program: docs/benchmarks.md, the league's programs).
+UNRECORDED = [("sim.record_lyapunov", False)]
+
+
 def cell_scenario(doc: dict[str, Any], pairs: list[tuple[str, Any]], where: str) -> Scenario:
+    """A cell's scenario: the pair's document on its reference with the cell's overrides (``UNRECORDED`` first,
+    so a cell may record V again); a refusal names the cell."""
     try:
-        return build_scenario(apply_overrides(doc, pairs), source=where)
+        return build_scenario(apply_overrides(doc, [*UNRECORDED, *pairs]), source=where)
     except ConfigError as exc:
         raise ConfigError(f"{where}: {exc}") from None
