@@ -239,8 +239,6 @@ def test_a_latency_of_one_period_applies_each_input_one_period_late():
 @pytest.mark.parametrize(("sets", "needle"), [(["sim.latency=0.5"], "sim.latency: needs sim.mode = 'sampled'"),
                                               (["sim.mode=sampled", "sim.latency=1.5"], "in [0, 1], got 1.5")])
 def test_latency_is_checked(sets, needle):
-    from neurotrack.infra.errors import ConfigError
-
     with pytest.raises(ConfigError, match=needle.replace("[", r"\[").replace("]", r"\]")):
         load_scenario("arm-pid", sets)
 
