@@ -3,7 +3,8 @@
 structure, ``neurotrack.workflows.league.run.run_group``) by the loop's program signature and the batch's block
 layout, as the engine compiles them (the settings as the run reads them, ``SimSettings.as_run``) and as the
 descriptions spell them (every option, the steady window and a continuous run's unused sample_time included).
-A tuned group runs the programs of its shipped-gain twin, so only the shipped-gain groups are counted.
+A tuned group runs the programs of its shipped-gain twin, so only the shipped-gain groups are counted. A third row
+counts them as if the run's length were data (every ``t_final`` alike): what that alone would save.
 
     python scripts/league_programs.py [--quick] [--out docs/bench/league_programs.md]
 """
@@ -11,6 +12,7 @@ A tuned group runs the programs of its shipped-gain twin, so only the shipped-ga
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from collections import Counter
 from pathlib import Path
@@ -23,7 +25,8 @@ def count(quick: bool) -> tuple[int, dict[str, set], Counter]:
     from neurotrack.workflows.league.plan import plan
 
     groups, *_ = plan(LeagueSpec(quick=quick, seeds=2 if quick else 3), 2)
-    programs: dict[str, set] = {"as written": set(), "as the run reads them": set()}
+    programs: dict[str, set] = {"as written": set(), "as the run reads them": set(),
+                                "as the run reads them, the length as data": set()}
     kinds: Counter = Counter()
     for g in groups:
         batches: dict[str, list] = {}
@@ -32,7 +35,10 @@ def count(quick: bool) -> tuple[int, dict[str, set], Counter]:
         for sig, scs in batches.items():
             layout = batch_layout(len(scs), 1)
             programs["as written"].add((sig, layout))
-            run = (repr(program_signature(scs[0].loop.as_run())), layout)
+            loop = scs[0].loop.as_run()
+            run = (repr(program_signature(loop)), layout)
+            one_length = dataclasses.replace(loop, sim=dataclasses.replace(loop.sim, t_final=1.0))
+            programs["as the run reads them, the length as data"].add((repr(program_signature(one_length)), layout))
             if run not in programs["as the run reads them"]:
                 kinds[(scs[0].loop.sim.mode, type(scs[0].loop.reference).__name__)] += 1
             programs["as the run reads them"].add(run)
