@@ -27,6 +27,8 @@ import tempfile
 import time
 from pathlib import Path
 
+from bench_table import emit
+
 
 def league(out: Path, cache: Path, quick: bool, workers: int | None, scheduler: str | None = None,
            select: tuple[str, ...] = (), source: Path | None = None) -> dict:
@@ -132,10 +134,7 @@ def main() -> int:
         per = (1e6 * r["run_s"] / r["robot_steps"]) if r.get("run_s") and r.get("robot_steps") else float("nan")
         lines.append(f"| {name} | {r['wall_s']:.0f} | {r['plan']:.0f} | {r['compile']:.0f} | {r['cells']} | "
                      f"{r['groups']} | {r['workers']} | {per:.3g} |")
-    text = "\n".join(lines) + "\n"
-    print(text)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(text)
+    emit(lines, args.out)
     return 0
 
 

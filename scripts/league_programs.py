@@ -17,6 +17,8 @@ import time
 from collections import Counter
 from pathlib import Path
 
+from bench_table import emit
+
 
 def count(quick: bool) -> tuple[int, dict[str, set], Counter]:
     from neurotrack.sim.simulate import batch_layout
@@ -60,10 +62,7 @@ def main() -> int:
     lines += [f"| {k} | {len(v)} |" for k, v in programs.items()]
     lines += ["", "| mode | reference | programs |", "|---|---|---:|"]
     lines += [f"| {mode} | {ref} | {n} |" for (mode, ref), n in sorted(kinds.items())]
-    text = "\n".join(lines) + "\n"
-    print(text)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
-    args.out.write_text(text)
+    emit(lines, args.out)
     return 0
 
 

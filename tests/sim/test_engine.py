@@ -274,7 +274,8 @@ def test_the_sampled_program_holds_one_period_and_draws_its_random_numbers_befor
 
 
 def test_the_numbers_drawn_ahead_are_each_periods_own():
-    """``_run_draws`` makes, in one pass, what each period draws from its keys (``period_draws``): bit for bit."""
+    """``_run_draws`` makes, in one pass, what each period draws from its keys (``period_draws``): bit for bit; but
+    the last record's measurement (the last chunk's first period), drawn as zeros: the run ends measured clean."""
     from neurotrack.sim.period import period_draws
 
     simulate_mod = importlib.import_module("neurotrack.sim.simulate")
@@ -291,23 +292,25 @@ def test_the_numbers_drawn_ahead_are_each_periods_own():
             assert float(u_k) == float(jitter[j, i])
             for a, b in zip(jax.tree_util.tree_leaves(n_k), jax.tree_util.tree_leaves(noise), strict=True):
                 np.testing.assert_array_equal(a, b[j, i])
+        last, _ = one(jnp.int32(2 * 10))
+        assert all(np.any(np.asarray(a) != 0) for a in jax.tree_util.tree_leaves(last))  # it would have drawn
+        for b in jax.tree_util.tree_leaves(noise):
+            np.testing.assert_array_equal(b[10, 0], 0.0)
 
 
 def test_runs_that_differ_only_in_what_the_run_does_not_read_share_one_program():
     """The steady window (read by the metrics after the run) and a continuous run's sample_time are not the
     program: a run that differs only there is compiled once, records the same, and is still judged on its own
     window; a sampled run's sample_time is the program."""
-    simulate_mod = importlib.import_module("neurotrack.sim.simulate")
     base = ["sim.t_final=0.3", "sim.record_dt=0.01", "sim.dt=0.005"]
     first = run_scenario("arm-pid", base)
     other = run_scenario("arm-pid", [*base, "sim.steady_fraction=0.5", "sim.sample_time=0.02"])
     assert other.compile_time_s == 0.0  # the in-process cache's: the same program
     np.testing.assert_array_equal(other["q1"], first["q1"])
     assert other.steady_window == (0.15, 0.3) and first.steady_window != other.steady_window
-    n = len(simulate_mod._COMPILED)
     run_scenario("arm-pid", [*base, "sim.mode=sampled", "sim.sample_time=0.01"])
-    run_scenario("arm-pid", [*base, "sim.mode=sampled", "sim.sample_time=0.005"])
-    assert len(simulate_mod._COMPILED) >= n + 2  # a sampled run's period is its program
+    # a sampled run's period is its program: compiled, not the in-process cache's 0.0
+    assert run_scenario("arm-pid", [*base, "sim.mode=sampled", "sim.sample_time=0.005"]).compile_time_s > 0.0
 
 
 def test_the_run_view_of_the_settings_keeps_every_count_the_run_reads():

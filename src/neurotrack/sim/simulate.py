@@ -71,32 +71,30 @@ def _continuous_steps(loop: ClosedLoop, s: State, k0: Array, stage_loop: bool) -
     return jax.lax.fori_loop(0, loop.sim.steps_per_record, step, (s, first))
 
 
-def _sampled_period(loop: ClosedLoop, s: State, k: Array, draws: tuple[Any, Array], clean: Array,
-                    stage_loop: bool) -> tuple[State, tuple[Array, dict[str, Array]]]:
+def _sampled_period(loop: ClosedLoop, s: State, k: Array, draws: tuple[Any, Array], stage_loop: bool
+                    ) -> tuple[State, tuple[Array, dict[str, Array]]]:
     """Controller period ``k`` (``neurotrack.sim.period``) with its random numbers ``draws`` (``period_draws``), and
-    its input and signals (what its record reads); ``clean``: measured without noise (the run's last record)."""
+    its input and signals (what its record reads)."""
     t = k * loop.sim.sample_time
     rv = RefView(loop.reference, s["ref"], t)
-    noise = where(clean, jax.tree_util.tree_map(jnp.zeros_like, draws[0]), draws[0])
-    y = loop.measure(s["plant"], noise=noise)
+    y = loop.measure(s["plant"], noise=draws[0])
     u, ctrl, signals = control(loop, s["ctrl"], y, rv)
     return {**hold_period(loop, s, u, k, stage_loop, jitter=draws[1]), "ctrl": ctrl}, (u, signals)
 
 
-def _sampled_steps(loop: ClosedLoop, s: State, k0: Array, draws: tuple[Any, Array], last: Array, stage_loop: bool
+def _sampled_steps(loop: ClosedLoop, s: State, k0: Array, draws: tuple[Any, Array], stage_loop: bool
                    ) -> tuple[State, tuple[Array, dict[str, Array]]]:
     """``sim.steps_per_record`` controller periods from period ``k0`` (``draws``: theirs, one row a period) and the
-    first one's input and signals: one loop over one copy of the period (the first measured without noise when
-    ``last``: the run's last record)."""
+    first one's input and signals: one loop over one copy of the period."""
 
     def period(i: Array, carry: tuple) -> tuple:
         x, first = carry
         row = jax.tree_util.tree_map(lambda a: a[i], draws)
-        x1, out = _sampled_period(loop, x, k0 + i, row, last & (i == 0), stage_loop)
+        x1, out = _sampled_period(loop, x, k0 + i, row, stage_loop)
         return x1, where(i == 0, out, first)
 
-    # shaped by the controller's step alone: tracing the whole period for its shape cost a sampled program
-    # 0.3-0.5 s more to trace (the Mecanum robot's: 0.75-0.80 -> 1.05-1.35 s)
+    # shaped by the controller's step alone: tracing the whole period for its shape lengthened a sampled
+    # program's tracing (docs/benchmarks.md)
     first = zeros_shaped(lambda x: control(loop, x["ctrl"], loop.measure(x["plant"]),
                                            RefView(loop.reference, x["ref"], k0 * loop.sim.sample_time))[::2], s)
     return jax.lax.fori_loop(0, loop.sim.steps_per_record, period, (s, first))
@@ -104,13 +102,16 @@ def _sampled_steps(loop: ClosedLoop, s: State, k0: Array, draws: tuple[Any, Arra
 
 def _run_draws(loop: ClosedLoop, s0: State) -> tuple[Any, Array]:
     """Every period's random numbers (``period_draws``), made before the loop in one vectorized pass: one row a
-    record chunk (n_records + 1), one a period in it. Drawn in the loop, their generation (Threefry, the normal's
+    record chunk (n_records + 1), one a period in it; the last chunk's first period, whose measurement is the run's
+    last record, without noise (zeros: y + σ·0 is y). Drawn in the loop, their generation (Threefry, the normal's
     inverse error function) was repeated in the period loop's program, which XLA then compiled far longer."""
     sim = loop.sim
     y = loop.plant.measure(s0["plant"])
     ks = jnp.arange((sim.n_records + 1) * sim.steps_per_record, dtype=jnp.int32)
-    draws = jax.vmap(lambda k: period_draws(loop, k, y))(ks)
-    return jax.tree_util.tree_map(lambda a: a.reshape(sim.n_records + 1, sim.steps_per_record, *a.shape[1:]), draws)
+    noise, jitter = jax.tree_util.tree_map(
+        lambda a: a.reshape(sim.n_records + 1, sim.steps_per_record, *a.shape[1:]),
+        jax.vmap(lambda k: period_draws(loop, k, y))(ks))
+    return jax.tree_util.tree_map(lambda a: a.at[sim.n_records, 0].set(0.0), noise), jitter
 
 
 def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False, cut_every: int | None = None,
@@ -141,7 +142,7 @@ def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False
             s1, d = _continuous_steps(loop, s, k0, stage_loop)
             rec = _record_shared(loop, s, k0 * sim.dt, d[1], d[2], d[0])
         else:
-            s1, (u, signals) = _sampled_steps(loop, s, k0, draws, j == n, stage_loop)
+            s1, (u, signals) = _sampled_steps(loop, s, k0, draws, stage_loop)
             rec = _record_shared(loop, s, k0 * sim.sample_time, u, signals)
         now_bad = diverged(loop, s1) & (j < n)
         newly = now_bad & ~bad
@@ -151,7 +152,7 @@ def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False
 
     init = (s0, jnp.asarray(False), jnp.asarray(n, dtype=jnp.int32))
     body = jax.checkpoint(chunk) if remat else chunk
-    # one chunk more than records, whose steps are dropped, for the last record (sampled: measured without noise)
+    # one chunk more than records, whose steps are dropped, for the last record (sampled: its noise drawn as zeros)
     draws = () if continuous else _run_draws(loop, s0)
     (s_end, bad, j_bad), recs = jax.lax.scan(body, init, (jnp.arange(n + 1, dtype=jnp.int32), draws))
     return {"records": recs, "final": s_end, "diverged": bad, "diverged_record": j_bad}
@@ -218,8 +219,7 @@ def _timed(fn: Any, loop: ClosedLoop, s0: State, layout: tuple[int, ...] = ()) -
     block) or (blocks, block); ``fn`` then runs one block (the devices' share with several devices, when it
     is pmapped over the first axis), once per block."""
     precision = loop.sim.precision
-    # the settings as the run reads them: runs that differ only in what it does not read share the program
-    args = (to_precision(loop.as_run(), precision), to_precision(s0, precision))
+    args = (to_precision(loop, precision), to_precision(s0, precision))
     n = np.shape(jax.tree_util.tree_leaves(s0)[0])[0] if layout else 0
     blocks = [args]
     if layout:
@@ -253,7 +253,6 @@ def _initial_stacked(loops: ClosedLoop) -> State:
 def _initial_float64(fn: Any, loops: ClosedLoop) -> State:
     """The initial state(s) in float64, whatever the run's precision and the interpreter's default: ``fn``
     compiled once per structure, as the run is (through the program store when it is on)."""
-    loops = loops.as_run()
     exe, _ = compiled(fn, loops, precision="float64")
     with jax.enable_x64(True):
         return exe(loops)
@@ -262,6 +261,7 @@ def _initial_float64(fn: Any, loops: ClosedLoop) -> State:
 def simulate(loop: ClosedLoop) -> RawRun:
     """One run, compiled once per loop structure. The initial state (seeded random weights too) is
     made in float64 whatever the run's precision, so a float32 run starts where the float64 one does."""
+    loop = loop.as_run()  # the settings as the run reads them: runs that differ only elsewhere share the program
     return _timed(run_loop, loop, _initial_float64(_initial, loop))
 
 
@@ -325,7 +325,7 @@ def simulate_batch(loops: list[ClosedLoop] | ClosedLoop, devices: int | None = N
     """N runs as one vmapped program, split over the CPU cores; ``loops`` is a list or a stacked description.
     ``devices``: at most that many CPU devices (``batch_layout``). On one, the program is a single-device one,
     which the program store loads without tracing: for a caller whose processes already fill the cores."""
-    stacked = stack(loops) if isinstance(loops, list) else loops
+    stacked = (stack(loops) if isinstance(loops, list) else loops).as_run()  # as ``simulate``
     s0 = _initial_float64(_initial_stacked, stacked)
     n = np.shape(jax.tree_util.tree_leaves(s0)[0])[0]
     return _timed(_batched_run, stacked, s0, layout=batch_layout(n, devices))

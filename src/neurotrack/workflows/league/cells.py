@@ -139,8 +139,8 @@ def _draw(value: Any, rng: np.random.Generator) -> Any:
 
 
 # The league judges tracking and effort: the Lyapunov candidate, which no row reads, is not recorded (its
-# evaluation on the true plant is 10-30 % of a program: docs/benchmarks.md, the league's programs).
-UNRECORDED = [("sim.record_lyapunov", False)]
+# evaluation on the true plant is a share of every program: docs/benchmarks.md, the league's programs).
+UNRECORDED = (("sim.record_lyapunov", False),)
 
 
 def cell_scenario(doc: dict[str, Any], pairs: list[tuple[str, Any]], where: str) -> Scenario:
