@@ -123,6 +123,7 @@ def main() -> None:
 
         configure()
         jax.config.update("jax_enable_x64", True)
+        interrupts.raise_if_pending()  # a Ctrl-C that landed in the imports above: no command starts
         app()
     except SystemExit as exc:  # how click ends every command
         code = exc.code
@@ -166,6 +167,7 @@ def entry() -> None:
             from neurotrack.sim.stored_programs import load_ahead
 
             load_ahead("\0".join([os.getcwd(), *sys.argv[1:]]))
+        interrupts.raise_if_pending()  # a Ctrl-C that landed in JAX's import was put off, not lost: here it ends
         main()
         code: int | str | None = 0
     except SystemExit as exc:

@@ -156,3 +156,33 @@ def test_ctrl_c_while_the_command_line_imports_jax_is_one_line_and_130(tmp_path)
     res = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True, timeout=120, cwd=tmp_path,
                          env={**os.environ, "PYTHONPATH": str(tmp_path)})
     assert (res.returncode, res.stderr.strip(), res.stdout) == (130, "interrupted", "")
+
+
+@pytest.mark.parametrize("where", ["the import", "the command line's set-up"])
+def test_a_ctrl_c_put_off_until_it_is_safe_ends_before_the_command_starts(tmp_path, where):
+    """Where every redelivery of the signal lands in another unsafe frame (typer evaluates string
+    annotations while it builds the command line; JAX's import is long), the interrupt is still only put
+    off: the command line ends at its next safe point, before the command prints anything. Redelivery is
+    switched off here, so that the safe point is all there is (with it, the test would race the timer)."""
+    hook = "host.import_jax" if where == "the import" else "host.configure"
+    program = textwrap.dedent(f"""
+        import os, sys
+        import neurotrack.infra.host as host
+        import neurotrack.infra.interrupts as interrupts
+        import neurotrack.cli as cli
+        interrupts.redeliver = lambda delay_s=0.02: None
+        real = {hook}
+        def hooked(*args, **kwargs):
+            real(*args, **kwargs)
+            safe = interrupts.unsafe_to_raise
+            interrupts.unsafe_to_raise = lambda frame: True  # the handler only marks it, as in an import
+            os.kill(os.getpid(), 2)
+            for _ in range(10**5):
+                pass  # the handler runs in here
+            interrupts.unsafe_to_raise = safe
+        {hook} = hooked
+        sys.argv = ["neurotrack", "list"]
+        cli.entry()
+    """)
+    res = subprocess.run([sys.executable, "-c", program], capture_output=True, text=True, timeout=120, cwd=tmp_path)
+    assert (res.returncode, res.stderr.strip(), res.stdout) == (130, "interrupted", "")
