@@ -1,7 +1,7 @@
 """The league's speed: ``neurotrack league`` cold (empty caches) and warm (its programs stored), side by side.
 
     python scripts/bench_league.py [--quick] [--workers N] [--dask N ...] [--warm-only-dask N ...] \
-        [--plants ROBOT ...] [--gains shipped|tuned|both] [--before SRC] [--out docs/bench/league.md]
+        [--plants ROBOT ...] [--gains shipped|tuned|both] [--before SRC] [--keep DIR] [--out docs/bench/league.md]
 
 Each run is a fresh ``--out`` (nothing resumed); cold runs with a fresh ``NEUROTRACK_CACHE_DIR`` (every program
 compiled), warm with the cache the cold run filled (every program loaded from the program store). ``--dask N``
@@ -10,7 +10,8 @@ thread on 127.0.0.1, started afresh for each run (no worker keeps a program in m
 ``--warm-only-dask N`` its warm run alone (on the cache of the in-process cold run, which holds the same programs).
 ``--before SRC`` first runs the same cold league with the package of another source tree (``git archive`` of a
 commit: ``PYTHONPATH=SRC``, a fresh cache of its own), so a change's cold time is measured beside the code before
-it in one session. ``--plants`` and ``--gains`` are the league's own options. Prints the table and writes it to
+it in one session. ``--plants`` and ``--gains`` are the league's own options; ``--keep DIR`` keeps the leagues'
+directories (``DIR/before``, ``DIR/cold``, ...: their rows, to compare). Prints the table and writes it to
 ``--out``; the figures go into docs/benchmarks.md.
 """
 
@@ -99,12 +100,14 @@ def main() -> int:
     ap.add_argument("--gains", choices=("shipped", "tuned", "both"), default=None)
     ap.add_argument("--before", type=Path, default=None, help="a source tree: its cold league first, side by side")
     ap.add_argument("--out", type=Path, default=Path("docs/bench/league.md"))
+    ap.add_argument("--keep", type=Path, default=None, help="the leagues' directories here (their rows), not removed")
     args = ap.parse_args()
     select = (*(["--plants", ",".join(args.plants)] if args.plants else []),
               *(["--gains", args.gains] if args.gains else []))
     runs = []
     with tempfile.TemporaryDirectory() as tmp:
-        root = Path(tmp)
+        root = args.keep or Path(tmp)
+        root.mkdir(parents=True, exist_ok=True)
         here = f"{args.workers or 'default'} worker processes"
         cache = args.warm_cache or root / "cache"
         if args.before is not None:

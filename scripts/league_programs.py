@@ -4,7 +4,9 @@ structure, ``neurotrack.workflows.league.run.run_group``) by the loop's program 
 layout, as the engine compiles them (the settings as the run reads them, ``SimSettings.as_run``) and as the
 descriptions spell them (every option, the steady window and a continuous run's unused sample_time included).
 A tuned group runs the programs of its shipped-gain twin, so only the shipped-gain groups are counted. A third row
-counts them as if the run's length were data (every ``t_final`` alike): what that alone would save.
+counts them as if the run's length were data (every ``t_final`` alike): what that alone would save; the fourth as
+the league runs them (``neurotrack.workflows.league.programs``: the paper's and the shipped references one, the
+length data, one block a program).
 
     python scripts/league_programs.py [--quick] [--out docs/bench/league_programs.md]
 """
@@ -25,16 +27,20 @@ def count(quick: bool) -> tuple[int, dict[str, set], Counter]:
     from neurotrack.sim.structure import program_signature
     from neurotrack.workflows.league import LeagueSpec
     from neurotrack.workflows.league.plan import plan
+    from neurotrack.workflows.league.programs import batches, one_reference, segment_program
 
     groups, *_ = plan(LeagueSpec(quick=quick, seeds=2 if quick else 3), 2)
     programs: dict[str, set] = {"as written": set(), "as the run reads them": set(),
-                                "as the run reads them, the length as data": set()}
+                                "as the run reads them, the length as data": set(), "as the league runs them": set()}
     kinds: Counter = Counter()
     for g in groups:
-        batches: dict[str, list] = {}
+        placed = one_reference(g.scenarios())
+        programs["as the league runs them"] |= {(segment_program(placed[idx[0]]), block)
+                                                for idx, block in batches(placed)}
+        by_sig: dict[str, list] = {}
         for sc in g.scenarios():
-            batches.setdefault(repr(program_signature(sc.loop)), []).append(sc)
-        for sig, scs in batches.items():
+            by_sig.setdefault(repr(program_signature(sc.loop)), []).append(sc)
+        for sig, scs in by_sig.items():
             layout = batch_layout(len(scs), 1)
             programs["as written"].add((sig, layout))
             loop = scs[0].loop.as_run()

@@ -341,3 +341,70 @@ def test_a_run_without_its_lyapunov_record_records_the_rest_alike_from_a_smaller
     assert equations(["sim.record_lyapunov=false"]) < 0.9 * equations([])
     with pytest.raises(ConfigError, match=r"sim\.lyapunov_rate: needs sim\.record_lyapunov"):
         load_scenario("wmr-mlp-computed-torque", ["sim.record_lyapunov=false", "sim.lyapunov_rate=true"])
+
+
+def _arm_loops(extra: list[str], n: int = 3) -> list[ClosedLoop]:
+    base = ["sim.t_final=0.3", "sim.record_dt=0.01", "sim.dt=0.005", *extra]
+    return [load_scenario("arm-pid", [*base, f"plant.m1={1.0 + 0.2 * i}", f"sim.noise_seed={i}"]).loop
+            for i in range(n)]
+
+
+@pytest.mark.parametrize("mode", [[], ["sim.mode=sampled", "sim.sample_time=0.01", "sim.noise_std=0.01",
+                                       "sim.jitter=0.5"]], ids=["continuous", "sampled-noisy"])
+def test_a_run_in_segments_records_what_the_whole_run_does(monkeypatch, mode):
+    """The length as data (``run_segment``): 31 records as calls of 7 (the last of 3), in blocks of 2 (the last
+    padded); the same records, final state and divergence as the one program of the whole run, the last record
+    measured clean (with that record's noise not zeroed it would differ by about the noise)."""
+    from neurotrack.sim.simulate import simulate_batch
+
+    simulate_mod = importlib.import_module("neurotrack.sim.simulate")
+    loops = _arm_loops(mode)
+    whole = simulate_batch(loops, devices=1)
+    monkeypatch.setattr(simulate_mod, "SEGMENT_RECORDS", 7)
+    parts = simulate_batch(loops, devices=1, block=2, length_as_data=True)
+    assert set(parts.records) == set(whole.records)
+    for name, v in whole.records.items():
+        assert parts.records[name].shape == v.shape == (3, 31)
+        np.testing.assert_allclose(parts.records[name], v, rtol=1e-12, atol=1e-12, err_msg=name)
+    for got, want in zip(jax.tree_util.tree_leaves(parts.final), jax.tree_util.tree_leaves(whole.final), strict=True):
+        np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+    np.testing.assert_array_equal(parts.diverged_record, whole.diverged_record)
+    assert np.max(np.abs(whole.records["q1"][0] - whole.records["q1"][1])) > 1e-6  # the runs are each their own
+
+
+def test_runs_of_any_length_are_calls_of_one_segment_program():
+    from neurotrack.sim.simulate import simulate_batch
+
+    first = simulate_batch(_arm_loops([]), devices=1, block=3, length_as_data=True)
+    longer = simulate_batch(_arm_loops(["sim.t_final=0.5"]), devices=1, block=3, length_as_data=True)
+    assert first.compile_time_s > 0.0 and longer.compile_time_s == 0.0  # the in-process cache's: one program
+    assert longer.records["q1"].shape == (3, 51)
+    np.testing.assert_allclose(longer.records["q1"][:, :31], first.records["q1"], rtol=1e-12, atol=1e-12)
+    # a whole-run program is its length: another compile
+    assert simulate_batch(_arm_loops(["sim.t_final=0.5"]), devices=1).compile_time_s > 0.0
+
+
+def test_a_run_in_segments_stops_where_it_diverged(monkeypatch):
+    from neurotrack.sim.simulate import simulate_batch
+
+    simulate_mod = importlib.import_module("neurotrack.sim.simulate")
+    loops = [ClosedLoop(plant=Exploding(a=a), controller=Zero(), reference=Line(),
+                        sim=SimSettings(t_final=3.0, dt=1e-3, record_dt=0.01)) for a in (0.5, 0.25)]
+    whole = simulate_batch(loops, devices=1)
+    monkeypatch.setattr(simulate_mod, "SEGMENT_RECORDS", 64)
+    parts = simulate_batch(loops, devices=1, block=2, length_as_data=True)
+    assert whole.diverged.tolist() == parts.diverged.tolist() == [True, False]
+    assert 190 <= int(parts.diverged_record[0]) <= 205 and parts.diverged_record.tolist() == \
+        whole.diverged_record.tolist()  # blow-up at t = 2 s, in the fourth call
+    np.testing.assert_array_equal(parts.records["x"], whole.records["x"])
+
+
+def test_a_batch_block_is_for_one_device():
+    from neurotrack.sim.simulate import _blocks_of, host_devices
+
+    assert _blocks_of(90, 18, 1) == (5, 18) and _blocks_of(10, 4, 1) == (3, 4)
+    with pytest.raises(ValueError, match="block"):
+        _blocks_of(10, 0, 1)
+    if host_devices() > 1:
+        with pytest.raises(ValueError, match="one device"):
+            _blocks_of(10, 4, None)

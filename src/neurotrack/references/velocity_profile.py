@@ -46,7 +46,7 @@ _HOANG = (
 class VelocityProfile(Reference):
     """Unicycle reference q̇_r = S(θ_r)(v_r(t), ω_r(t)) from ``pose0``."""
 
-    sample_keys = ("pose", "vel", "pose_rate")
+    sample_keys = ("pose", "vel", "pose_rate", "heading_cs")
 
     segments: Array = param(_HOANG, shape=(-1, 8), doc="rows [duration, v0, v1, w0, w1, turn, k0, k1]")
     pose0: Array = param((0.0, 0.0, 0.0), shape=(3,), doc="initial reference pose (x, y, θ)")
@@ -77,7 +77,9 @@ class VelocityProfile(Reference):
         return jnp.stack([v * c, v * s, w])
 
     def sample(self, z: Array, t: Array) -> dict[str, Array]:
-        return {"pose": z, "vel": self.velocity(t), "pose_rate": self.derivative(z, t)}
+        # the unit heading as the planar paths give it: a law reads the same sample of either
+        return {"pose": z, "vel": self.velocity(t), "pose_rate": self.derivative(z, t),
+                "heading_cs": jnp.stack(cos_sin(z[2]))}
 
     def record(self, sample: dict[str, Array]) -> dict[str, Array]:
         pose, vel = sample["pose"], sample["vel"]

@@ -18,16 +18,17 @@ def run_scenario(scenario: Scenario | str, overrides: list[str] | list[tuple[str
     return Result.from_raw(simulate(sc.loop), sc)
 
 
-def run_batch(scenarios: list[Scenario], devices: int | None = None) -> list[Result]:
+def run_batch(scenarios: list[Scenario], devices: int | None = None, block: int | None = None,
+              length_as_data: bool = False) -> list[Result]:
     """Run scenarios of one structure as one vmapped batch, one Result each; a batch whose records would not
     fit in memory runs as equal sub-batches that do (the last one padded: one compiled program). ``devices``:
-    at most that many CPU devices (``sim.simulate.simulate_batch``; default every one)."""
+    at most that many CPU devices; ``block``, ``length_as_data``: see ``sim.simulate.simulate_batch``."""
     per = runs_that_fit(scenarios[0].loop, len(scenarios))
     results: list[Result] = []
     for start in range(0, len(scenarios), per):
         part = scenarios[start:start + per]
         padded = part + [part[-1]] * (min(per, len(scenarios)) - len(part))
-        raw = simulate_batch(stack([sc.loop for sc in padded]), devices)
+        raw = simulate_batch(stack([sc.loop for sc in padded]), devices, block=block, length_as_data=length_as_data)
         results += [Result.from_raw(raw, sc, index=i) for i, sc in enumerate(part)]
     return results
 

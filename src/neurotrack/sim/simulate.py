@@ -10,10 +10,14 @@ is what XLA's compile time follows (docs/benchmarks.md, the league's programs).
 
 Divergence (a non-finite state, or |plant state| > ``divergence_limit``) freezes the state; the
 result keeps every record before it and says when it happened.
+
+A batch may also run with its length as data (``run_segment``: calls of ``SEGMENT_RECORDS`` records each, from
+the carry the call before left), so that runs of one structure and different lengths are one program.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 from typing import Any
@@ -114,22 +118,11 @@ def _run_draws(loop: ClosedLoop, s0: State) -> tuple[Any, Array]:
     return jax.tree_util.tree_map(lambda a: a.at[sim.n_records, 0].set(0.0), noise), jitter
 
 
-def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False, cut_every: int | None = None,
-             remat: bool = False) -> dict[str, Any]:
-    """The whole run as one traceable function (jit / vmap it); ``stage_loop``: see ``rk4_step``.
-
-    For gradients through the run (the tuner's ``--method grad``): ``cut_every`` stops the state's derivative
-    at every ``cut_every``-th recorded instant (truncated windows), and ``remat`` recomputes each recorded
-    interval in the backward pass (``jax.checkpoint``: one state kept per record, not per step). Neither
-    changes the values; with neither, the traced program is the plain run's.
-    """
+def _chunk_fn(loop: ClosedLoop, n: Any, stage_loop: bool, cut_every: int | None = None) -> Any:
+    """One recorded interval of a run of ``n`` + 1 (``n``: a count or data): the record at its start, then its
+    steps, dropped where the state diverged or past ``n`` (the last record's steps; a segment's chunks past it)."""
     sim = loop.sim
     m = sim.steps_per_record  # engine steps (RK4 steps or controller periods) per record
-    s0 = loop.initial_state() if s0 is None else s0
-    # strongly typed from the start, as the scan would make its carry after a first trace (the chunk traced once)
-    s0 = jax.tree_util.tree_map(lambda x: jnp.asarray(x, dtype=jnp.result_type(x)), s0)
-
-    n = sim.n_records
     continuous = sim.mode != "sampled"
 
     def chunk(carry: tuple, xs: tuple) -> tuple[tuple, dict[str, Array]]:
@@ -146,16 +139,75 @@ def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False
             rec = _record_shared(loop, s, k0 * sim.sample_time, u, signals)
         now_bad = diverged(loop, s1) & (j < n)
         newly = now_bad & ~bad
-        stay = bad | now_bad | (j == n)
+        stay = bad | now_bad | (j >= n)
         keep = where(stay, s, s1)
         return (keep, bad | now_bad, jnp.where(newly, j, j_bad)), rec
 
+    return chunk
+
+
+def _strong(s0: State) -> State:
+    # strongly typed from the start, as the scan would make its carry after a first trace (the chunk traced once)
+    return jax.tree_util.tree_map(lambda x: jnp.asarray(x, dtype=jnp.result_type(x)), s0)
+
+
+def run_loop(loop: ClosedLoop, s0: State | None = None, stage_loop: bool = False, cut_every: int | None = None,
+             remat: bool = False) -> dict[str, Any]:
+    """The whole run as one traceable function (jit / vmap it); ``stage_loop``: see ``rk4_step``.
+
+    For gradients through the run (the tuner's ``--method grad``): ``cut_every`` stops the state's derivative
+    at every ``cut_every``-th recorded instant (truncated windows), and ``remat`` recomputes each recorded
+    interval in the backward pass (``jax.checkpoint``: one state kept per record, not per step). Neither
+    changes the values; with neither, the traced program is the plain run's.
+    """
+    sim = loop.sim
+    s0 = _strong(loop.initial_state() if s0 is None else s0)
+    n = sim.n_records
+    chunk = _chunk_fn(loop, n, stage_loop, cut_every)
     init = (s0, jnp.asarray(False), jnp.asarray(n, dtype=jnp.int32))
     body = jax.checkpoint(chunk) if remat else chunk
     # one chunk more than records, whose steps are dropped, for the last record (sampled: its noise drawn as zeros)
-    draws = () if continuous else _run_draws(loop, s0)
+    draws = () if sim.mode != "sampled" else _run_draws(loop, s0)
     (s_end, bad, j_bad), recs = jax.lax.scan(body, init, (jnp.arange(n + 1, dtype=jnp.int32), draws))
     return {"records": recs, "final": s_end, "diverged": bad, "diverged_record": j_bad}
+
+
+# Records a call of a run's segment program holds (``run_segment``): a run of any length is its calls
+SEGMENT_RECORDS = 500
+
+
+def _segment_draws(loop: ClosedLoop, y: Any, j0: Array, n: Array) -> tuple[Any, Array]:
+    """``_run_draws`` for the chunks ``j0`` … ``j0`` + ``SEGMENT_RECORDS`` − 1 of a run of ``n`` + 1: the same
+    numbers (each period's own keys), chunk ``n``'s first period without noise."""
+    m = loop.sim.steps_per_record
+    ks = j0 * m + jnp.arange(SEGMENT_RECORDS * m, dtype=jnp.int32)
+    noise, jitter = jax.vmap(lambda k: period_draws(loop, k, y))(ks)
+    noise = jax.tree_util.tree_map(
+        lambda a: jnp.where((ks == n * m).reshape(-1, *(1,) * (a.ndim - 1)), 0.0, a), noise)
+    return jax.tree_util.tree_map(lambda a: a.reshape(SEGMENT_RECORDS, m, *a.shape[1:]), (noise, jitter))
+
+
+def run_segment(loop: ClosedLoop, carry: tuple, j0: Array, count: Array, n: Array) -> tuple[tuple, dict]:
+    """Chunks ``j0`` … ``j0`` + ``count`` − 1 (``count`` ≤ ``SEGMENT_RECORDS``) of ``run_loop``'s run of ``n`` + 1
+    chunks, from its ``carry`` (state, diverged, diverged_record): the next carry and the records, in buffers of
+    ``SEGMENT_RECORDS`` of which the first ``count`` are the run's. The run's length is data here, not the
+    program's: runs of one structure and any length are calls of one program (``simulate_batch``'s
+    ``length_as_data``). RK4 stages as a loop, as in a batch."""
+    chunk = _chunk_fn(loop, n, stage_loop=True)
+    sampled = loop.sim.mode == "sampled"
+    draws = _segment_draws(loop, loop.plant.measure(carry[0]["plant"]), j0, n) if sampled else ()
+
+    def xs(i: Array) -> tuple:
+        return j0 + i, jax.tree_util.tree_map(lambda a: a[i], draws)
+
+    def body(i: Array, c: tuple) -> tuple:
+        state, recs = c
+        state, rec = chunk(state, xs(i))
+        return state, jax.tree_util.tree_map(lambda b, r: b.at[i].set(r), recs, rec)
+
+    shapes = jax.eval_shape(chunk, carry, xs(jnp.int32(0)))[1]
+    recs = jax.tree_util.tree_map(lambda a: jnp.zeros((SEGMENT_RECORDS, *a.shape), a.dtype), shapes)
+    return jax.lax.fori_loop(0, count, body, (carry, recs))
 
 
 @dataclass
@@ -321,11 +373,70 @@ def batch_layout(n: int, devices: int | None = None) -> tuple[int, ...]:
     return (devices, blocks, block) if devices > 1 else (blocks, block)
 
 
-def simulate_batch(loops: list[ClosedLoop] | ClosedLoop, devices: int | None = None) -> RawRun:
+def simulate_batch(loops: list[ClosedLoop] | ClosedLoop, devices: int | None = None, block: int | None = None,
+                   length_as_data: bool = False) -> RawRun:
     """N runs as one vmapped program, split over the CPU cores; ``loops`` is a list or a stacked description.
     ``devices``: at most that many CPU devices (``batch_layout``). On one, the program is a single-device one,
-    which the program store loads without tracing: for a caller whose processes already fill the cores."""
+    which the program store loads without tracing: for a caller whose processes already fill the cores.
+
+    ``block`` (one device): the runs vmapped together, the batch being blocks of it (the last padded);
+    ``length_as_data``: the run's length is not the program's (``run_segment``), so batches of one structure and
+    block run one program whatever their lengths (the league's paper and shipped references)."""
     stacked = (stack(loops) if isinstance(loops, list) else loops).as_run()  # as ``simulate``
     s0 = _initial_float64(_initial_stacked, stacked)
     n = np.shape(jax.tree_util.tree_leaves(s0)[0])[0]
-    return _timed(_batched_run, stacked, s0, layout=batch_layout(n, devices))
+    layout = batch_layout(n, devices) if block is None else _blocks_of(n, block, devices)
+    if length_as_data:
+        if len(layout) != 2:
+            raise ValueError("a batch with its length as data runs on one device (devices=1)")
+        return _timed_segments(stacked, s0, layout)
+    return _timed(_batched_run, stacked, s0, layout=layout)
+
+
+def _blocks_of(n: int, block: int, devices: int | None) -> tuple[int, int]:
+    """(blocks, block): ``n`` runs in blocks of ``block`` on one device, the last padded."""
+    if block < 1 or min(host_devices(), devices or host_devices()) > 1:
+        raise ValueError(f"a batch's block is for one device and at least 1 run, got {block} on {devices} devices")
+    return (-(-n // block), block)
+
+
+def _batched_segment(loops: ClosedLoop, carry: tuple, j0: Array, count: Array, n: Array) -> tuple[tuple, dict]:
+    """``run_segment`` of one block of runs (block, ...), vmapped; where it is, how far and the length: data, alike
+    for the block."""
+    return jax.vmap(lambda lp, c: run_segment(lp, c, j0, count, n))(loops, carry)
+
+
+def _timed_segments(loops: ClosedLoop, s0: State, layout: tuple[int, int]) -> RawRun:
+    """``_timed`` with the run's length as data: each block's run as calls of ``_batched_segment``, compiled for a
+    loop whose length is one segment's, whatever this one's."""
+    precision, n = loops.sim.precision, loops.sim.n_records
+    one_segment = dataclasses.replace(loops.sim, t_final=SEGMENT_RECORDS * loops.sim.record_dt)
+    program = dataclasses.replace(loops, sim=one_segment)
+    runs = np.shape(jax.tree_util.tree_leaves(s0)[0])[0]
+    args = jax.tree_util.tree_map(lambda a: _split(a, layout), (to_precision(program, precision),
+                                                               to_precision(s0, precision)))
+    blocks = [jax.tree_util.tree_map(lambda a, b=b: a[b], args) for b in range(layout[0])]
+    scalar = np.int32
+    start = (blocks[0][1], np.zeros(layout[1], bool), np.full(layout[1], n, np.int32))
+    exe, t_compile = compiled(_batched_segment, blocks[0][0], start, scalar(0), scalar(1), scalar(n),
+                              precision=precision)
+    t0 = time.perf_counter()
+    outs = []
+    with jax.enable_x64(precision == "float64"):
+        for lp, x in blocks:
+            carry, parts = (x, start[1], start[2]), []
+            for j0 in range(0, n + 1, SEGMENT_RECORDS):
+                carry, recs = exe(lp, carry, scalar(j0), scalar(min(SEGMENT_RECORDS, n + 1 - j0)), scalar(n))
+                parts.append(recs)
+            outs.append(jax.block_until_ready((carry, parts)))  # one block at a time, as ``_timed``
+    wall = time.perf_counter() - t0  # the run; cutting, joining and conversion below are not timed, as in ``_timed``
+    outs = [(carry, jax.tree_util.tree_map(lambda *a: np.concatenate([np.asarray(x) for x in a], axis=1)[:, :n + 1],
+                                           *parts)) for carry, parts in outs]
+
+    def merged(*a: Any) -> np.ndarray:
+        a = np.concatenate([np.asarray(x) for x in a])[:runs]
+        return np.asarray(a, np.float64) if np.issubdtype(a.dtype, np.floating) else a
+
+    (final, bad, j_bad), recs = jax.tree_util.tree_map(merged, *outs)
+    return RawRun(records=recs, final=final, diverged=bad, diverged_record=j_bad,
+                  compile_time_s=t_compile, wall_time_s=wall)

@@ -1,8 +1,8 @@
 """Run a league: every valid pair × references × conditions × seeds, as batches; resumable; tables and figures.
 
 Work is done per *group* (``plan.Group``), one pair on every reference: its cells (references × conditions ×
-seeds) are built, split by compiled structure (the paper's reference is the pair's own; the shipped others share
-one shape; ``sensing`` samples the law: another program) and each part run as one vmapped batch
+seeds) are built, split by compiled program (``programs``: the paper's reference and the shipped ones one
+program, ``sensing``, which samples the law, another) and length, and each part run as one vmapped batch
 (``results.runner.run_batch``), in worker processes (``pool``). A group's rows are written, as they arrive, to
 ``OUT/groups/GROUP.parquet`` (atomically, with the group's key in its metadata: a SHA-256 of its placed
 scenarios' resolved tables, its documents and every cell's overrides): a killed league loses only the groups in
@@ -35,10 +35,10 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from neurotrack.infra.errors import ConfigError
 from neurotrack.results.result_set import result_row
 from neurotrack.results.runner import run_batch
-from neurotrack.services.validate import signature
 from neurotrack.workflows.league.metrics import coordinates, drift_columns, league_columns
 from neurotrack.workflows.league.plan import Group, plan, with_tuned
 from neurotrack.workflows.league.pool import default_workers, map_jobs
+from neurotrack.workflows.league.programs import run_batches
 from neurotrack.workflows.league.spec import LeagueSpec, resolve
 from neurotrack.workflows.league.tuned import commit, from_toml, shipped_tuned, to_toml
 from neurotrack.workflows.league.tuning import OBJECTIVE, Tuned, TuneJob, tune_pair
@@ -56,18 +56,14 @@ class LeagueOutcome:
 
 
 def run_group(g: Group) -> tuple[list[dict[str, Any]], float, float, float]:
-    """The rows of a group's cells (batches by compiled structure), the compile time and run time it took and
-    the robot-steps it ran."""
+    """The rows of a group's cells (batches by compiled program and length, ``programs``), the compile time and
+    run time it took and the robot-steps it ran."""
     scenarios = g.scenarios()
-    by_sig: dict[Any, list[int]] = {}
-    for i, sc in enumerate(scenarios):
-        by_sig.setdefault(repr(signature(sc)), []).append(i)
     rows: list[dict[str, Any] | None] = [None] * len(g.cells)
     compile_s = run_s = steps = 0.0
-    for idx in by_sig.values():
-        # one device: the league's processes fill the cores, and a single-device program is one the program store
-        # loads without tracing (a warm group is then mostly its run: docs/benchmarks.md, the league)
-        results = run_batch([scenarios[i] for i in idx], devices=1)
+    # one device: the league's processes fill the cores, and a single-device program is one the program store
+    # loads without tracing (a warm group is then mostly its run: docs/benchmarks.md, the league)
+    for idx, results in run_batches(scenarios, run_batch):
         compile_s += max((r.compile_time_s for r in results), default=0.0)
         run_s += sum(r.wall_time_s for r in results)
         steps += sum(scenarios[i].loop.sim.t_final / scenarios[i].loop.sim.dt for i in idx)
