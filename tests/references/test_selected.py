@@ -64,3 +64,20 @@ def test_a_run_on_the_selected_reference_is_the_run_on_it():
         for name in ("x", "y", "theta", "x_r", "y_r"):
             close = np.allclose(res[name], alone[name], rtol=1e-12, atol=1e-12)
             assert close is same, (name, pick)
+
+
+def test_a_sinusoid_widened_to_more_components_gives_the_same_samples_in_the_other_form():
+    """``JointSinusoid.widened_to``: the paper arm's one sinusoid a joint in the shipped forms' two, rows of zeros
+    added: the other's program, the same numbers compiled; no form for fewer components or another class."""
+    one = JointSinusoid()
+    two = JointSinusoid(amplitude=((0.5, 0.4), (0.2, 0.1)), omega=((0.7, 0.9), (1.3, 1.9)),
+                        phase=((0.0, 0.1), (0.2, 0.3)), offset=(0.1, -0.1))
+    wide = one.widened_to(two)
+    assert program_signature(wide) == program_signature(two) != program_signature(one)
+    with jax.enable_x64(True):
+        both = jax.jit(lambda t: (one.sample(one.initial_state(), t), wide.sample(wide.initial_state(), t)))
+        for t in (0.0, 0.37, 12.5, 181.0):
+            got, want = both(jnp.asarray(t))
+            for k in want:
+                np.testing.assert_array_equal(got[k], want[k], err_msg=k)
+    assert two.widened_to(one) is None and one.widened_to(one) is None and one.widened_to(HARMONIC) is None

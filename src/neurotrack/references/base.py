@@ -58,6 +58,11 @@ class Reference:
     def validate(self, where: str) -> None:  # noqa: B027 - optional hook
         pass
 
+    def widened_to(self, other: Reference) -> Reference | None:
+        """This reference in ``other``'s form (its class and shapes, so one compiled program runs both), giving
+        the same samples, or None where it has none (the default)."""
+        return None
+
 
 @dataclass(frozen=True)
 class RefView:

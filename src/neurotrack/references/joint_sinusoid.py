@@ -13,6 +13,8 @@ Boyd & Sastry 1986, Automatica 22(6)).
 
 from __future__ import annotations
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -61,6 +63,20 @@ class JointSinusoid(Reference):
         if a.ndim == 2:  # a sum of sinusoids: one row a component
             q, dq, ddq = jnp.sum(q, axis=0), jnp.sum(dq, axis=0), jnp.sum(ddq, axis=0)
         return {"q": jnp.asarray(self.offset, float) + q, "dq": dq, "ddq": ddq}
+
+    def widened_to(self, other: Reference) -> JointSinusoid | None:
+        """Fewer components in ``other``'s number of them: the rows added of amplitude, ω and φ zero, whose terms
+        are zeros (the same samples, to the rounding of a sum that adds them)."""
+        mine, theirs = np.shape(self.amplitude), np.shape(other.amplitude) if isinstance(other, JointSinusoid) else ()
+        if len(theirs) != 2 or mine[-1] != theirs[-1] or (len(mine) == 2 and mine[0] >= theirs[0]):
+            return None
+
+        def rows(a: Array) -> np.ndarray:
+            a = np.atleast_2d(np.asarray(a, float))
+            return np.concatenate([a, np.zeros((theirs[0] - a.shape[0], a.shape[1]))])
+
+        return dataclasses.replace(self, amplitude=rows(self.amplitude), omega=rows(self.omega),
+                                   phase=rows(self.phase), offset=np.asarray(self.offset, float))
 
     def record(self, sample: dict[str, Array]) -> dict[str, Array]:
         n = sample["q"].shape[0]

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from neurotrack.references.joint_sinusoid import JointSinusoid
 from neurotrack.results.runner import run_batch
 from neurotrack.sim.structure import program_signature
 from neurotrack.workflows.league import LeagueSpec
@@ -29,6 +30,9 @@ def test_the_paper_and_the_shipped_references_are_one_program_a_mode(scenarios):
     placed = one_reference(scenarios)
     assert len({segment_program(sc) for sc in placed}) == 2
     assert {sc.loop.sim.mode for sc in placed} == {"continuous", "sampled"}
+    # the paper's sinusoid in the shipped form (a second component of zeros): one reference evaluated, not two
+    assert all(type(sc.loop.reference) is JointSinusoid and np.shape(sc.loop.reference.amplitude) == (2, 2)
+               for sc in placed)
     found = batches(placed)
     assert sorted(i for idx, _ in found for i in idx) == list(range(len(scenarios)))  # every cell once
     for program in {segment_program(sc) for sc in placed}:  # one block size a program, however many batches

@@ -3,8 +3,9 @@ length.
 
 A pair's cells differ in structure by their reference (the paper's is its own class or shape, the shipped forms
 share one) and by their length (the paper's scenario's, the shipped forms' 40 s), and their batches in size; each
-difference was a program (docs/benchmarks.md, the league's programs). Here the two references become one
-(``references.selected.Selected``, where the two give the same samples), the length is data
+difference was a program (docs/benchmarks.md, the league's programs). Here the two references become one (the
+one in the other's form, ``Reference.widened_to``, where it has one: a sinusoid's components; else
+``references.selected.Selected``, where the two give the same samples), the length is data
 (``simulate_batch(length_as_data=True)``) and every batch of a program runs in blocks of one size, so the paper's
 reference and the shipped ones are calls of one program: one for the continuous loop, one for the sampled.
 """
@@ -27,23 +28,30 @@ def _structure(ref: Reference) -> str:
 
 
 def one_reference(scenarios: list[Scenario]) -> list[Scenario]:
-    """The scenarios with one reference structure where they had two that select (``Selected``: each its own
-    reference picked, the other structure's first one beside it); as they are otherwise."""
+    """The scenarios with one reference structure where they had two: the one in the other's form where it has
+    one (``Reference.widened_to``: one reference evaluated, as before), else both, selecting (``Selected``: each
+    its own reference picked, the other structure's first one beside it); as they are otherwise."""
     templates: dict[str, Reference] = {}
     for sc in scenarios:
         templates.setdefault(_structure(sc.loop.reference), sc.loop.reference)
     if len(templates) != 2:
         return scenarios
-    (ka, a), (_, b) = sorted(templates.items())  # the same order in every group of the pair: one program
+    (ka, a), (kb, b) = sorted(templates.items())  # the same order in every group of the pair: one program
+
+    def widened(ref: Reference) -> Reference:
+        mine = _structure(ref)
+        return (ref.widened_to(b) if mine == ka else ref.widened_to(a)) or ref
+
+    if _structure(widened(a)) == kb or _structure(widened(b)) == ka:
+        return [_with_reference(sc, widened(sc.loop.reference)) for sc in scenarios]
     if not selectable(a, b):
         return scenarios
+    return [_with_reference(sc, Selected(sc.loop.reference, b, 0.0) if _structure(sc.loop.reference) == ka
+                            else Selected(a, sc.loop.reference, 1.0)) for sc in scenarios]
 
-    def placed(sc: Scenario) -> Scenario:
-        ref = sc.loop.reference
-        sel = Selected(ref, b, 0.0) if _structure(ref) == ka else Selected(a, ref, 1.0)
-        return dataclasses.replace(sc, loop=dataclasses.replace(sc.loop, reference=sel))
 
-    return [placed(sc) for sc in scenarios]
+def _with_reference(sc: Scenario, ref: Reference) -> Scenario:
+    return dataclasses.replace(sc, loop=dataclasses.replace(sc.loop, reference=ref))
 
 
 def segment_program(sc: Scenario) -> str:
