@@ -66,7 +66,7 @@ class JointSinusoid(Reference):
 
     def widened_to(self, other: Reference) -> JointSinusoid | None:
         """Fewer components in ``other``'s number of them: the rows added of amplitude, ω and φ zero, whose terms
-        are zeros (the same samples, to the rounding of a sum that adds them)."""
+        are zeros, and x + 0 is x: the same samples bit for bit (tests/references/test_selected.py)."""
         mine, theirs = np.shape(self.amplitude), np.shape(other.amplitude) if isinstance(other, JointSinusoid) else ()
         if len(theirs) != 2 or mine[-1] != theirs[-1] or (len(mine) == 2 and mine[0] >= theirs[0]):
             return None

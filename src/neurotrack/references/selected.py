@@ -75,7 +75,7 @@ def selectable(a: Reference, b: Reference) -> bool:
             sample = r.sample(z, jnp.zeros(()))
             return sample, r.record(sample)
 
-        return jax.tree_util.tree_structure(jax.eval_shape(both, r.initial_state())), [
-            (x.shape, x.dtype) for x in jax.tree_util.tree_leaves(jax.eval_shape(both, r.initial_state()))]
+        out = jax.eval_shape(both, r.initial_state())
+        return jax.tree_util.tree_structure(out), [(x.shape, x.dtype) for x in jax.tree_util.tree_leaves(out)]
 
     return shapes(a) == shapes(b)
