@@ -43,3 +43,20 @@ def test_grouped_keys_and_static_options():
     with pytest.raises(ConfigError, match="controller.network.V0: expected shape 6x4"):  # 3m inputs, m = dim ν
         build(MLPComputedTorque, {"network": {"n_hidden": 4, "V0": [[0.0] * 3] * 6}}, "controller").with_model(
             DiffDrive()).check_model("controller")
+
+
+def test_shared_leaves_flag_the_shared_parameters_wherever_they_are_in_the_tree():
+    import jax
+
+    from neurotrack.description import shared_leaves
+    from neurotrack.references.paths import Circle
+    from neurotrack.references.selected import Selected
+
+    inner = Selected(Circle(), Circle(radius=2.0), 1.0)
+    tree = {"a": np.zeros(2), "sel": Selected(inner, Circle(), 0.0), "b": (np.ones(3), None)}
+    leaves = jax.tree_util.tree_leaves(tree)
+    flags = shared_leaves(tree)
+    assert len(flags) == len(leaves) and sum(flags) == 2  # the two picks, and nothing else
+    picks = [float(x) for x, s in zip(leaves, flags, strict=True) if s]
+    assert sorted(picks) == [0.0, 1.0]
+    assert shared_leaves(Circle()) == [False] * len(jax.tree_util.tree_leaves(Circle()))

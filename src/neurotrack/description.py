@@ -21,11 +21,14 @@ _NO_DEFAULT = dataclasses.MISSING
 
 
 def param(default: Any, *, key: str | None = None, check: str | None = None,
-          shape: tuple[int, ...] | None = None, allow_inf: bool = False, doc: str = "") -> Any:
+          shape: tuple[int, ...] | None = None, allow_inf: bool = False, shared: bool = False, doc: str = "") -> Any:
     """A numeric parameter (a traced pytree leaf). ``check``: 'positive', 'nonneg' or None. Every value is
-    checked finite when it is built (NaN never passes; ``allow_inf``: +inf is a meaningful value)."""
+    checked finite when it is built (NaN never passes; ``allow_inf``: +inf is a meaningful value). ``shared``:
+    a value a batch's runs are grouped by, so that a block of them has one: the engine then gives the block's
+    program it unbatched (``shared_leaves``), and a ``lax.cond`` on it runs one branch, not both."""
     return dataclasses.field(default=default, metadata={
-        "static": False, "key": key, "check": check, "shape": shape, "allow_inf": allow_inf, "doc": doc})
+        "static": False, "key": key, "check": check, "shape": shape, "allow_inf": allow_inf, "shared": shared,
+        "doc": doc})
 
 
 def option(default: Any, *, key: str | None = None, choices: tuple | None = None,
@@ -57,7 +60,34 @@ def system(cls: type) -> type:
         return obj
 
     jax.tree_util.register_pytree_node(cls, flatten, unflatten)
+    cls._pytree_data = data  # the leaves' fields, in order (``shared_leaves``)
     return cls
+
+
+def shared_leaves(tree: Any) -> list[bool]:
+    """Per leaf of ``tree`` (``jax.tree_util.tree_leaves``' order): whether it is a ``param(shared=True)``
+    field's, in a description anywhere in it."""
+    flags: list[bool] = []
+
+    def walk(x: Any, shared: bool) -> None:
+        if _is_system(x):
+            fields = {f.name: f for f in dataclasses.fields(x)}
+            for name in type(x)._pytree_data:  # the flattening's order
+                walk(getattr(x, name), shared or fields[name].metadata.get("shared", False))
+            return
+        parts = jax.tree_util.tree_leaves(x, is_leaf=lambda y: y is not x and _is_system(y))
+        if len(parts) == 1 and parts[0] is x:
+            flags.append(shared)
+            return
+        for part in parts:
+            walk(part, shared)
+
+    walk(tree, False)
+    return flags
+
+
+def _is_system(x: Any) -> bool:
+    return "_pytree_data" in type(x).__dict__
 
 
 def _arrays_from_sequences(self: Any) -> None:

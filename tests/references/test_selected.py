@@ -9,6 +9,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from neurotrack.description import option, system
 from neurotrack.references.duffing import Duffing
 from neurotrack.references.joint_sinusoid import JointSinusoid
 from neurotrack.references.paths import Circle, Harmonic
@@ -81,3 +82,44 @@ def test_a_sinusoid_widened_to_more_components_gives_the_same_samples_in_the_oth
             for k in want:
                 np.testing.assert_array_equal(got[k], want[k], err_msg=k)
     assert two.widened_to(one) is None and one.widened_to(one) is None and one.widened_to(HARMONIC) is None
+
+
+CALLS = {"first": 0, "second": 0}
+
+
+@system
+class _Counted(Circle):
+    """A circle that counts the evaluations of its samples (a host callback: under ``vmap``, one per run)."""
+
+    tag: str = option("first")
+
+    def sample(self, z, t):
+        jax.debug.callback(lambda _t, tag=self.tag: CALLS.__setitem__(tag, CALLS[tag] + 1), t)
+        return super().sample(z, t)
+
+
+def test_a_block_of_one_pick_evaluates_the_picked_reference_alone():
+    """``Selected.pick`` is shared: a batch's block whose runs have one pick gets it unbatched, and the cond on it
+    runs one reference; a block of both picks runs both and keeps each run's own (to rounding: another program)."""
+    from neurotrack.sim.simulate import simulate_batch
+
+    sc = load_scenario("mecanum-tlnac", ["sim.t_final=0.2", "sim.record_dt=0.01"])
+    first, second = _Counted(tag="first"), _Counted(radius=1.5, tag="second")
+
+    def loops(picks):
+        return [dataclasses.replace(sc.loop, reference=Selected(first, second, p)) for p in picks]
+
+    def run(picks, block):
+        CALLS.update(first=0, second=0)
+        got = simulate_batch(loops(picks), devices=1, block=block, length_as_data=True)
+        return got, dict(CALLS)
+
+    one, calls = run([1.0] * 4, 2)
+    assert calls["first"] == 0 and calls["second"] > 0
+    both, calls = run([0.0, 1.0, 0.0, 1.0], 2)
+    assert calls["first"] > 0 and calls["second"] > 0
+    alone, _ = run([0.0] * 4, 2)
+    for name in ("x", "y", "x_r"):
+        np.testing.assert_allclose(both.records[name][1::2], one.records[name][1::2], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(both.records[name][::2], alone.records[name][::2], rtol=1e-12, atol=1e-12)
+    assert np.max(np.abs(one.records["x_r"] - alone.records["x_r"])) > 0.1  # the two circles differ

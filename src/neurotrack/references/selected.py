@@ -1,8 +1,11 @@
 """One of two references, picked by a number: what lets runs on different references be one compiled program.
 
-``Selected(first, second, pick)`` is ``first`` where ``pick`` is 0 and ``second`` where it is 1: both are
-evaluated and the picked one's sample, record and state rate are kept (``jnp.where``, exact), so the description's
-structure, and so its program, is the pair's, whichever is picked. The reference state is both states, stacked.
+``Selected(first, second, pick)`` is ``first`` where ``pick`` is 0 and ``second`` where it is 1, a ``lax.cond``
+on the pick, so the description's structure, and so its program, is the pair's, whichever is picked. Where the
+pick is one number for a block of runs (a shared parameter: the engine gives it to the block's program unbatched,
+``neurotrack.description.shared_leaves``) only the picked reference is evaluated; where it is a batch's (runs of
+both picks vmapped together), both are, and the picked one's sample, record and state rate kept (a select,
+exact). The reference state is both states, stacked.
 The two must give the same samples and records (keys and shapes) and declare the same signals; ``selectable``
 says whether they do. Not a kind a scenario names: the engine's callers build it (the league's cells, whose
 paper's reference and shipped forms are then one program each, see ``neurotrack.workflows.league.run``).
@@ -11,12 +14,13 @@ paper's reference and shipped forms are then one program each, see ``neurotrack.
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from typing import Any
 
 import jax
 import jax.numpy as jnp
 
-from neurotrack.description import system
+from neurotrack.description import param, system
 from neurotrack.references.base import Reference
 from neurotrack.signals import Signal
 
@@ -29,7 +33,7 @@ class Selected(Reference):
 
     first: Reference = dataclasses.field()
     second: Reference = dataclasses.field()
-    pick: Array = dataclasses.field(default=0.0)
+    pick: Array = param(0.0, shared=True, doc="0: first, 1: second")
 
     @property
     def sample_keys(self) -> tuple[str, ...]:  # type: ignore[override]
@@ -39,9 +43,8 @@ class Selected(Reference):
         n = jnp.shape(self.first.initial_state())[0]
         return z[:n], z[n:]
 
-    def _either(self, a: Any, b: Any) -> Any:
-        second = jnp.asarray(self.pick) > 0.5
-        return jax.tree_util.tree_map(lambda x, y: jnp.where(second, y, x), a, b)
+    def _either(self, first: Callable[[], Any], second: Callable[[], Any]) -> Any:
+        return jax.lax.cond(jnp.asarray(self.pick) > 0.5, second, first)
 
     def initial_state(self) -> Array:
         return jnp.concatenate([jnp.asarray(self.first.initial_state(), float),
@@ -50,15 +53,15 @@ class Selected(Reference):
     def derivative(self, z: Array, t: Array) -> Array:
         # the reference not picked stays at its initial state: finite, so it never reads as a diverged run
         za, zb = self._split(z)
-        da, db = self.first.derivative(za, t), self.second.derivative(zb, t)
-        return jnp.concatenate(self._either((da, jnp.zeros_like(db)), (jnp.zeros_like(da), db)))
+        return self._either(lambda: jnp.concatenate([self.first.derivative(za, t), jnp.zeros_like(zb)]),
+                            lambda: jnp.concatenate([jnp.zeros_like(za), self.second.derivative(zb, t)]))
 
     def sample(self, z: Array, t: Array) -> dict[str, Array]:
         za, zb = self._split(z)
-        return self._either(self.first.sample(za, t), self.second.sample(zb, t))
+        return self._either(lambda: self.first.sample(za, t), lambda: self.second.sample(zb, t))
 
     def record(self, sample: dict[str, Array]) -> dict[str, Array]:
-        return self._either(self.first.record(sample), self.second.record(sample))
+        return self._either(lambda: self.first.record(sample), lambda: self.second.record(sample))
 
     def declared_signals(self) -> tuple[Signal, ...]:
         return self.first.declared_signals()

@@ -26,6 +26,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from neurotrack.description import shared_leaves
 from neurotrack.infra.host import configure, stores_programs
 from neurotrack.infra.interrupts import held_interrupts, raise_if_pending
 from neurotrack.references.base import RefView
@@ -178,7 +179,9 @@ SEGMENT_RECORDS = 500
 
 def _segment_draws(loop: ClosedLoop, y: Any, j0: Array, n: Array) -> tuple[Any, Array]:
     """``_run_draws`` for the chunks ``j0`` … ``j0`` + ``SEGMENT_RECORDS`` − 1 of a run of ``n`` + 1: the same
-    numbers (each period's own keys), chunk ``n``'s first period without noise."""
+    numbers (each period's own keys), chunk ``n``'s first period without noise. All ``SEGMENT_RECORDS`` chunks'
+    draws, the last call's past its count too: the program has one shape (drawn in the loop, they compile far
+    longer, ``_run_draws``)."""
     m = loop.sim.steps_per_record
     ks = j0 * m + jnp.arange(SEGMENT_RECORDS * m, dtype=jnp.int32)
     noise, jitter = jax.vmap(lambda k: period_draws(loop, k, y))(ks)
@@ -283,15 +286,20 @@ def _timed(fn: Any, loop: ClosedLoop, s0: State, layout: tuple[int, ...] = ()) -
     with jax.enable_x64(precision == "float64"):
         outs = [jax.block_until_ready(exe(*b)) for b in blocks]  # one at a time: blocks sized for a core's caches
     wall = time.perf_counter() - t0  # the run; merging and conversion to float64 below are not timed
-    out = outs[0]
-    if layout:
-        out = jax.tree_util.tree_map(lambda *a: _merge(np.stack(a, axis=len(layout) - 2), len(layout))[:n], *outs)
+    return _raw(_joined(outs, layout, n) if layout else outs[0], t_compile, wall)
+
+
+def _joined(outs: list[Any], layout: tuple[int, ...], n: int) -> Any:
+    """The blocks' outputs, each (block, ...) or (devices, block, ...), as the batch's (``n``, ...): padding cut."""
+    return jax.tree_util.tree_map(lambda *a: _merge(np.stack(a, axis=len(layout) - 2), len(layout))[:n], *outs)
+
+
+def _raw(out: dict[str, Any], t_compile: float, wall: float) -> RawRun:
+    """``run_loop``'s output as numpy arrays, floating ones in float64 (a float32 run's too)."""
     out = jax.tree_util.tree_map(lambda a: np.asarray(a, np.float64) if np.issubdtype(np.asarray(a).dtype, np.floating)
                                  else np.asarray(a), out)
-    return RawRun(records={k: np.asarray(v) for k, v in out["records"].items()},
-                  final=jax.tree_util.tree_map(np.asarray, out["final"]),
-                  diverged=np.asarray(out["diverged"]), diverged_record=np.asarray(out["diverged_record"]),
-                  compile_time_s=t_compile, wall_time_s=wall)
+    return RawRun(records=dict(out["records"]), final=out["final"], diverged=out["diverged"],
+                  diverged_record=out["diverged_record"], compile_time_s=t_compile, wall_time_s=wall)
 
 
 def _initial(loop: ClosedLoop) -> State:
@@ -400,10 +408,29 @@ def _blocks_of(n: int, block: int, devices: int | None) -> tuple[int, int]:
     return (-(-n // block), block)
 
 
-def _batched_segment(loops: ClosedLoop, carry: tuple, j0: Array, count: Array, n: Array) -> tuple[tuple, dict]:
+def _batched_segment(loops: ClosedLoop, shared: tuple | None, carry: tuple, j0: Array, count: Array, n: Array
+                     ) -> tuple[tuple, dict]:
     """``run_segment`` of one block of runs (block, ...), vmapped; where it is, how far and the length: data, alike
-    for the block."""
-    return jax.vmap(lambda lp, c: run_segment(lp, c, j0, count, n))(loops, carry)
+    for the block. ``shared``: the values of the loop's shared parameters (``shared_leaves``), one for the block,
+    unbatched; None where the block's runs differ in them."""
+    def one(lp: ClosedLoop, c: tuple) -> tuple[tuple, dict]:
+        return run_segment(lp if shared is None else _with_shared(lp, shared), c, j0, count, n)
+
+    return jax.vmap(one)(loops, carry)
+
+
+def _with_shared(tree: Any, values: tuple) -> Any:
+    leaves, treedef = jax.tree_util.tree_flatten(tree)
+    it = iter(values)
+    return treedef.unflatten([next(it) if s else x for x, s in zip(leaves, shared_leaves(tree), strict=True)])
+
+
+def _shared_of(block: Any) -> tuple | None:
+    """The block's shared parameters, one value each (the first run's), or None where its runs differ in one."""
+    values = [a for a, s in zip(jax.tree_util.tree_leaves(block), shared_leaves(block), strict=True) if s]
+    if not all(np.all(np.asarray(a) == np.asarray(a)[:1]) for a in values):
+        return None
+    return tuple(np.asarray(a)[0] for a in values)
 
 
 def _timed_segments(loops: ClosedLoop, s0: State, layout: tuple[int, int]) -> RawRun:
@@ -418,25 +445,22 @@ def _timed_segments(loops: ClosedLoop, s0: State, layout: tuple[int, int]) -> Ra
     blocks = [jax.tree_util.tree_map(lambda a, b=b: a[b], args) for b in range(layout[0])]
     scalar = np.int32
     start = (blocks[0][1], np.zeros(layout[1], bool), np.full(layout[1], n, np.int32))
-    exe, t_compile = compiled(_batched_segment, blocks[0][0], start, scalar(0), scalar(1), scalar(n),
-                              precision=precision)
+    shared = [_shared_of(lp) for lp, _ in blocks]
+    t_compile, exes = 0.0, {}
+    for kind in {sh is None: sh for sh in shared}.values():  # a program for blocks of one shared value and/or mixed
+        exes[kind is None], t = compiled(_batched_segment, blocks[0][0], kind, start, scalar(0), scalar(1),
+                                         scalar(n), precision=precision)
+        t_compile += t
     t0 = time.perf_counter()
     outs = []
     with jax.enable_x64(precision == "float64"):
-        for lp, x in blocks:
-            carry, parts = (x, start[1], start[2]), []
+        for (lp, x), sh in zip(blocks, shared, strict=True):
+            carry, parts, exe = (x, start[1], start[2]), [], exes[sh is None]
             for j0 in range(0, n + 1, SEGMENT_RECORDS):
-                carry, recs = exe(lp, carry, scalar(j0), scalar(min(SEGMENT_RECORDS, n + 1 - j0)), scalar(n))
+                carry, recs = exe(lp, sh, carry, scalar(j0), scalar(min(SEGMENT_RECORDS, n + 1 - j0)), scalar(n))
                 parts.append(recs)
             outs.append(jax.block_until_ready((carry, parts)))  # one block at a time, as ``_timed``
     wall = time.perf_counter() - t0  # the run; cutting, joining and conversion below are not timed, as in ``_timed``
-    outs = [(carry, jax.tree_util.tree_map(lambda *a: np.concatenate([np.asarray(x) for x in a], axis=1)[:, :n + 1],
-                                           *parts)) for carry, parts in outs]
-
-    def merged(*a: Any) -> np.ndarray:
-        a = np.concatenate([np.asarray(x) for x in a])[:runs]
-        return np.asarray(a, np.float64) if np.issubdtype(a.dtype, np.floating) else a
-
-    (final, bad, j_bad), recs = jax.tree_util.tree_map(merged, *outs)
-    return RawRun(records=recs, final=final, diverged=bad, diverged_record=j_bad,
-                  compile_time_s=t_compile, wall_time_s=wall)
+    outs = [{"records": jax.tree_util.tree_map(lambda *a: np.concatenate(a, axis=1)[:, :n + 1], *parts),
+             "final": carry[0], "diverged": carry[1], "diverged_record": carry[2]} for carry, parts in outs]
+    return _raw(_joined(outs, layout, runs), t_compile, wall)

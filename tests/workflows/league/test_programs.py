@@ -3,6 +3,8 @@ lengths data, and the same runs as each cell's own program."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -72,3 +74,25 @@ def _numbers(tree, at=""):
         return {k: v for key, sub in tree.items() for k, v in _numbers(sub, f"{at}.{key}").items()}
     timing = at.endswith("_time_s")
     return {at: float(tree)} if isinstance(tree, int | float) and not isinstance(tree, bool) and not timing else {}
+
+
+def test_a_selecting_pairs_batches_each_have_one_pick():
+    """A wheeled robot's paper circle and the shipped harmonic paths select (``Selected``): every batch holds
+    cells of one pick, so each block's program is given it unbatched and evaluates one reference."""
+    from neurotrack.references.selected import Selected
+    from neurotrack.sim.simulate import _shared_of, stack
+
+    spec = LeagueSpec(plants=("diffdrive-wheels",), controllers=("pid",), conditions=("nominal", "payload"),
+                      references=("paper", "circle"), seeds=2, gains="shipped")
+    (group,) = plan(spec, 1)[0]
+    placed = one_reference(group.scenarios())
+    assert all(type(sc.loop.reference) is Selected for sc in placed)
+    assert {float(sc.loop.reference.pick) for sc in placed} == {0.0, 1.0}
+    # every cell as long as the shipped forms': the picks alone tell the batches apart
+    placed = [dataclasses.replace(sc, loop=dataclasses.replace(sc.loop, sim=dataclasses.replace(
+        sc.loop.sim, t_final=40.0))) for sc in placed]
+    found = batches(placed)
+    assert sorted(i for idx, _ in found for i in idx) == list(range(len(placed))) and len(found) == 2
+    for idx, _ in found:
+        assert len({float(placed[i].loop.reference.pick) for i in idx}) == 1
+        assert _shared_of(stack([placed[i].loop for i in idx])) is not None

@@ -18,9 +18,9 @@ from neurotrack.workflows.league.pool import map_jobs
 from neurotrack.workflows.league.spec import LeagueSpec, resolve
 from neurotrack.workflows.league.tuning import Tuned, doc_key
 
-ROW_VERSION = "league-rows/6"  # bump when the rows of a group are computed differently (4: on one device; 5: the
+ROW_VERSION = "league-rows/7"  # bump when the rows of a group are computed differently (4: on one device; 5: the
 # engine's one-copy loops and its random numbers drawn ahead; 6: a pair's references one program, the length as data,
-# one block a program: rounding-level moves)
+# one block a program; 7: a block of one pick evaluates its reference alone: rounding-level moves)
 
 
 @dataclass

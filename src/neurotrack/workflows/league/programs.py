@@ -7,7 +7,8 @@ difference was a program (docs/benchmarks.md, the league's programs). Here the t
 one in the other's form, ``Reference.widened_to``, where it has one: a sinusoid's components; else
 ``references.selected.Selected``, where the two give the same samples), the length is data
 (``simulate_batch(length_as_data=True)``) and every batch of a program runs in blocks of one size, so the paper's
-reference and the shipped ones are calls of one program: one for the continuous loop, one for the sampled.
+reference and the shipped ones are calls of one program: one for the continuous loop, one for the sampled. A batch
+holds cells of one pick, so that a block's program evaluates the picked reference alone (``Selected``).
 """
 
 from __future__ import annotations
@@ -16,6 +17,10 @@ import dataclasses
 from collections.abc import Callable
 from typing import Any
 
+import jax
+import numpy as np
+
+from neurotrack.description import shared_leaves
 from neurotrack.references.base import Reference
 from neurotrack.references.selected import Selected, selectable
 from neurotrack.scenarios.loader import Scenario
@@ -61,27 +66,35 @@ def segment_program(sc: Scenario) -> str:
 
 
 def batches(scenarios: list[Scenario]) -> list[tuple[list[int], int]]:
-    """The scenarios' batches, as indices, and the block each runs in: one batch per program and length, the
-    batches of one program in blocks of one size: of the blocks ``batch_layout`` would give each batch alone, the
-    one that runs the fewest robot-records, padding included (``_block``)."""
-    by: dict[str, dict[int, list[int]]] = {}
+    """The scenarios' batches, as indices, and the block each runs in: one batch per program, length and shared
+    parameters (``Selected``'s pick: a block of one pick evaluates one reference), the batches of one program in
+    blocks of one size: of the blocks ``batch_layout`` would give each batch alone, the one that runs the fewest
+    robot-records, padding included (``_block``)."""
+    by: dict[str, dict[tuple[int, str], list[int]]] = {}
     for i, sc in enumerate(scenarios):
-        by.setdefault(segment_program(sc), {}).setdefault(sc.loop.sim.as_run().n_records, []).append(i)
+        kind = (sc.loop.sim.as_run().n_records, _shared_values(sc))
+        by.setdefault(segment_program(sc), {}).setdefault(kind, []).append(i)
     out = []
-    for lengths in by.values():
-        block = _block({n: len(idx) for n, idx in lengths.items()})
-        out += [(idx, block) for idx in lengths.values()]
+    for kinds in by.values():
+        block = _block([(n, len(idx)) for (n, _), idx in kinds.items()])
+        out += [(idx, block) for idx in kinds.values()]
     return out
 
 
-def _block(runs: dict[int, int]) -> int:
-    """The block for batches of ``runs[n]`` runs of ``n`` records: the one padding costs least (a long paper run's
-    batch padded to the shipped forms' block would run twice; the shipped forms cut to a short batch's block run
-    in narrower, slower blocks: docs/benchmarks.md, the league's programs), the wider one of a tie."""
-    def cost(b: int) -> int:
-        return sum(-(-k // b) * b * n for n, k in runs.items())
+def _shared_values(sc: Scenario) -> str:
+    leaves = jax.tree_util.tree_leaves(sc.loop)
+    return repr([np.asarray(a).tolist() for a, s in zip(leaves, shared_leaves(sc.loop), strict=True) if s])
 
-    return min({batch_layout(k, 1)[-1] for k in runs.values()}, key=lambda b: (cost(b), -b))
+
+def _block(runs: list[tuple[int, int]]) -> int:
+    """The block for batches of ``k`` runs of ``n`` records each (``runs``: (n, k) a batch): the one padding costs
+    least (a long paper run's batch padded to the shipped forms' block would run twice; the shipped forms cut to a
+    short batch's block run in narrower, slower blocks: docs/benchmarks.md, the league's programs), the wider one
+    of a tie."""
+    def cost(b: int) -> int:
+        return sum(-(-k // b) * b * n for n, k in runs)
+
+    return min({batch_layout(k, 1)[-1] for _, k in runs}, key=lambda b: (cost(b), -b))
 
 
 def run_batches(scenarios: list[Scenario], run: Callable[..., list[Any]]) -> list[tuple[list[int], list[Any]]]:
