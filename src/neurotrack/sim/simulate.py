@@ -389,16 +389,17 @@ def simulate_batch(loops: list[ClosedLoop] | ClosedLoop, devices: int | None = N
 
     ``block`` (one device): the runs vmapped together, the batch being blocks of it (the last padded);
     ``length_as_data``: the run's length is not the program's (``run_segment``), so batches of one structure and
-    block run one program whatever their lengths (the league's paper and shipped references)."""
+    block run one program whatever their lengths (the league's paper and shipped references); a block whose runs
+    have one value of each shared parameter (``param(shared=True)``: ``Selected``'s pick) is given them unbatched,
+    so a branch on one runs one side."""
     stacked = (stack(loops) if isinstance(loops, list) else loops).as_run()  # as ``simulate``
-    s0 = _initial_float64(_initial_stacked, stacked)
-    n = np.shape(jax.tree_util.tree_leaves(s0)[0])[0]
+    n = np.shape(jax.tree_util.tree_leaves(stacked)[0])[0]
     layout = batch_layout(n, devices) if block is None else _blocks_of(n, block, devices)
     if length_as_data:
         if len(layout) != 2:
             raise ValueError("a batch with its length as data runs on one device (devices=1)")
-        return _timed_segments(stacked, s0, layout)
-    return _timed(_batched_run, stacked, s0, layout=layout)
+        return _timed_segments(stacked, layout)
+    return _timed(_batched_run, stacked, _initial_float64(_initial_stacked, stacked), layout=layout)
 
 
 def _blocks_of(n: int, block: int, devices: int | None) -> tuple[int, int]:
@@ -433,16 +434,18 @@ def _shared_of(block: Any) -> tuple | None:
     return tuple(np.asarray(a)[0] for a in values)
 
 
-def _timed_segments(loops: ClosedLoop, s0: State, layout: tuple[int, int]) -> RawRun:
+def _timed_segments(loops: ClosedLoop, layout: tuple[int, int]) -> RawRun:
     """``_timed`` with the run's length as data: each block's run as calls of ``_batched_segment``, compiled for a
-    loop whose length is one segment's, whatever this one's."""
+    loop whose length is one segment's, whatever this one's. The initial states are made a block at a time from
+    that loop too: one program for every batch of the structure and block, not one a batch's size."""
     precision, n = loops.sim.precision, loops.sim.n_records
     one_segment = dataclasses.replace(loops.sim, t_final=SEGMENT_RECORDS * loops.sim.record_dt)
-    program = dataclasses.replace(loops, sim=one_segment)
-    runs = np.shape(jax.tree_util.tree_leaves(s0)[0])[0]
-    args = jax.tree_util.tree_map(lambda a: _split(a, layout), (to_precision(program, precision),
-                                                               to_precision(s0, precision)))
-    blocks = [jax.tree_util.tree_map(lambda a, b=b: a[b], args) for b in range(layout[0])]
+    program = jax.tree_util.tree_map(lambda a: _split(a, layout), dataclasses.replace(loops, sim=one_segment))
+    runs = np.shape(jax.tree_util.tree_leaves(loops)[0])[0]
+    blocks = []
+    for b in range(layout[0]):
+        lp = jax.tree_util.tree_map(lambda a, b=b: a[b], program)
+        blocks.append((to_precision(lp, precision), to_precision(_initial_float64(_initial_stacked, lp), precision)))
     scalar = np.int32
     start = (blocks[0][1], np.zeros(layout[1], bool), np.full(layout[1], n, np.int32))
     shared = [_shared_of(lp) for lp, _ in blocks]
