@@ -48,7 +48,7 @@ def test_grouped_keys_and_static_options():
 def test_shared_leaves_flag_the_shared_parameters_wherever_they_are_in_the_tree():
     import jax
 
-    from neurotrack.description import shared_leaves
+    from neurotrack.description import shared_leaves, shared_values
     from neurotrack.references.paths import Circle
     from neurotrack.references.selected import Selected
 
@@ -58,5 +58,5 @@ def test_shared_leaves_flag_the_shared_parameters_wherever_they_are_in_the_tree(
     flags = shared_leaves(tree)
     assert len(flags) == len(leaves) and sum(flags) == 2  # the two picks, and nothing else
     picks = [float(x) for x, s in zip(leaves, flags, strict=True) if s]
-    assert sorted(picks) == [0.0, 1.0]
+    assert sorted(picks) == [0.0, 1.0] and [float(x) for x in shared_values(tree)] == picks
     assert shared_leaves(Circle()) == [False] * len(jax.tree_util.tree_leaves(Circle()))

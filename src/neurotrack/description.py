@@ -86,6 +86,12 @@ def shared_leaves(tree: Any) -> list[bool]:
     return flags
 
 
+def shared_values(tree: Any) -> list[Any]:
+    """The leaves of ``tree`` that are ``param(shared=True)`` fields', in ``tree_leaves``' order."""
+    leaves = jax.tree_util.tree_leaves(tree)
+    return [x for x, s in zip(leaves, shared_leaves(tree), strict=True) if s]
+
+
 def _is_system(x: Any) -> bool:
     return "_pytree_data" in type(x).__dict__
 

@@ -26,7 +26,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from neurotrack.description import shared_leaves
+from neurotrack.description import shared_leaves, shared_values
 from neurotrack.infra.host import configure, stores_programs
 from neurotrack.infra.interrupts import held_interrupts, raise_if_pending
 from neurotrack.references.base import RefView
@@ -428,7 +428,7 @@ def _with_shared(tree: Any, values: tuple) -> Any:
 
 def _shared_of(block: Any) -> tuple | None:
     """The block's shared parameters, one value each (the first run's), or None where its runs differ in one."""
-    values = [a for a, s in zip(jax.tree_util.tree_leaves(block), shared_leaves(block), strict=True) if s]
+    values = shared_values(block)
     if not all(np.all(np.asarray(a) == np.asarray(a)[:1]) for a in values):
         return None
     return tuple(np.asarray(a)[0] for a in values)

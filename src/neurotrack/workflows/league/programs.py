@@ -17,10 +17,9 @@ import dataclasses
 from collections.abc import Callable
 from typing import Any
 
-import jax
 import numpy as np
 
-from neurotrack.description import shared_leaves
+from neurotrack.description import shared_values
 from neurotrack.references.base import Reference
 from neurotrack.references.selected import Selected, selectable
 from neurotrack.scenarios.loader import Scenario
@@ -82,8 +81,7 @@ def batches(scenarios: list[Scenario]) -> list[tuple[list[int], int]]:
 
 
 def _shared_values(sc: Scenario) -> str:
-    leaves = jax.tree_util.tree_leaves(sc.loop)
-    return repr([np.asarray(a).tolist() for a, s in zip(leaves, shared_leaves(sc.loop), strict=True) if s])
+    return repr([np.asarray(a).tolist() for a in shared_values(sc.loop)])
 
 
 def _block(runs: list[tuple[int, int]]) -> int:
