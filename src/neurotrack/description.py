@@ -8,6 +8,7 @@ be ``vmap``-ed; ``option`` fields are static (strings, flags, sizes) and part of
 from __future__ import annotations
 
 import dataclasses
+import functools
 import typing
 from collections.abc import Mapping
 from typing import Any
@@ -236,9 +237,16 @@ def _shown(value: Any) -> str:
     return str(np.asarray(value).tolist()) if isinstance(value, np.ndarray) else repr(value)
 
 
+@functools.cache
+def _hints(cls: type) -> dict[str, Any]:
+    """``typing.get_type_hints`` of a description class, once: evaluating the annotations' strings was most of
+    building a scenario (a league builds thousands)."""
+    return typing.get_type_hints(cls)
+
+
 def build(cls: type, table: Mapping[str, Any], where: str, ignore: tuple[str, ...] = ("kind",)) -> Any:
     """Build description ``cls`` from a config table; unknown keys, wrong types, bad values -> ConfigError."""
-    hints = typing.get_type_hints(cls)
+    hints = _hints(cls)
     fields = _keyed(cls)
     flat = {k: v for k, v in flatten_table(table).items() if k not in ignore}
     kwargs: dict[str, Any] = {}

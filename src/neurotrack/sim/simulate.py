@@ -56,6 +56,14 @@ _derivative_shared = jax.jit(_derivative)
 _record_shared = jax.jit(_record)
 
 
+def _control(loop: ClosedLoop, c: Any, y: Any, z: Array, t: Array) -> tuple[Array, Any, dict[str, Array]]:
+    return control(loop, c, y, RefView(loop.reference, z, t))
+
+
+# A sampled loop's controller period: shaping its loop's first-kept carry and the period itself trace it once
+_control_shared = jax.jit(_control)
+
+
 def _continuous_steps(loop: ClosedLoop, s: State, k0: Array, stage_loop: bool) -> tuple[State, Derivative]:
     """``sim.steps_per_record`` RK4 steps from step ``k0`` and (ṡ, u, signals) at their start (what the record at
     step ``k0`` reads): a loop over the steps around ``rk4_stages``' loop over one evaluation of the derivative,
@@ -80,10 +88,8 @@ def _sampled_period(loop: ClosedLoop, s: State, k: Array, draws: tuple[Any, Arra
                     ) -> tuple[State, tuple[Array, dict[str, Array]]]:
     """Controller period ``k`` (``neurotrack.sim.period``) with its random numbers ``draws`` (``period_draws``), and
     its input and signals (what its record reads)."""
-    t = k * loop.sim.sample_time
-    rv = RefView(loop.reference, s["ref"], t)
     y = loop.measure(s["plant"], noise=draws[0])
-    u, ctrl, signals = control(loop, s["ctrl"], y, rv)
+    u, ctrl, signals = _control_shared(loop, s["ctrl"], y, s["ref"], k * loop.sim.sample_time)
     return {**hold_period(loop, s, u, k, stage_loop, jitter=draws[1]), "ctrl": ctrl}, (u, signals)
 
 
@@ -100,8 +106,8 @@ def _sampled_steps(loop: ClosedLoop, s: State, k0: Array, draws: tuple[Any, Arra
 
     # shaped by the controller's step alone: tracing the whole period for its shape lengthened a sampled
     # program's tracing (docs/benchmarks.md)
-    first = zeros_shaped(lambda x: control(loop, x["ctrl"], loop.measure(x["plant"]),
-                                           RefView(loop.reference, x["ref"], k0 * loop.sim.sample_time))[::2], s)
+    first = zeros_shaped(lambda x: _control_shared(loop, x["ctrl"], loop.measure(x["plant"]), x["ref"],
+                                                   k0 * loop.sim.sample_time)[::2], s)
     return jax.lax.fori_loop(0, loop.sim.steps_per_record, period, (s, first))
 
 
@@ -190,13 +196,20 @@ def _segment_draws(loop: ClosedLoop, y: Any, j0: Array, n: Array) -> tuple[Any, 
     return jax.tree_util.tree_map(lambda a: a.reshape(SEGMENT_RECORDS, m, *a.shape[1:]), (noise, jitter))
 
 
+def _segment_chunk(loop: ClosedLoop, n: Array, carry: tuple, xs: tuple) -> tuple[tuple, dict[str, Array]]:
+    return _chunk_fn(loop, n, stage_loop=True)(carry, xs)
+
+
+# A segment's chunk: shaping its record buffers and its loop trace it once
+_segment_chunk_shared = jax.jit(_segment_chunk)
+
+
 def run_segment(loop: ClosedLoop, carry: tuple, j0: Array, count: Array, n: Array) -> tuple[tuple, dict]:
     """Chunks ``j0`` … ``j0`` + ``count`` − 1 (``count`` ≤ ``SEGMENT_RECORDS``) of ``run_loop``'s run of ``n`` + 1
     chunks, from its ``carry`` (state, diverged, diverged_record): the next carry and the records, in buffers of
     ``SEGMENT_RECORDS`` of which the first ``count`` are the run's. The run's length is data here, not the
     program's: runs of one structure and any length are calls of one program (``simulate_batch``'s
     ``length_as_data``). RK4 stages as a loop, as in a batch."""
-    chunk = _chunk_fn(loop, n, stage_loop=True)
     sampled = loop.sim.mode == "sampled"
     draws = _segment_draws(loop, loop.plant.measure(carry[0]["plant"]), j0, n) if sampled else ()
 
@@ -205,10 +218,10 @@ def run_segment(loop: ClosedLoop, carry: tuple, j0: Array, count: Array, n: Arra
 
     def body(i: Array, c: tuple) -> tuple:
         state, recs = c
-        state, rec = chunk(state, xs(i))
+        state, rec = _segment_chunk_shared(loop, n, state, xs(i))
         return state, jax.tree_util.tree_map(lambda b, r: b.at[i].set(r), recs, rec)
 
-    shapes = jax.eval_shape(chunk, carry, xs(jnp.int32(0)))[1]
+    shapes = jax.eval_shape(_segment_chunk_shared, loop, n, carry, xs(jnp.int32(0)))[1]
     recs = jax.tree_util.tree_map(lambda a: jnp.zeros((SEGMENT_RECORDS, *a.shape), a.dtype), shapes)
     return jax.lax.fori_loop(0, count, body, (carry, recs))
 
