@@ -384,6 +384,35 @@ def test_runs_of_any_length_are_calls_of_one_segment_program():
     assert simulate_batch(_arm_loops(["sim.t_final=0.5"]), devices=1).compile_time_s > 0.0
 
 
+@pytest.mark.parametrize("mode", [[], ["sim.mode=sampled", "sim.sample_time=0.01", "sim.noise_std=0.01"]],
+                         ids=["continuous", "sampled-noisy"])
+def test_a_segment_program_traces_its_chunk_and_its_controller_once(monkeypatch, mode):
+    """Shaping a segment's record buffers and a sampled loop's first-kept input traces the nested jits the loops
+    then call, so each is traced once (before: the chunk twice, a sampled period's control four times; tracing
+    was a large part of a league program's compile, docs/benchmarks.md)."""
+    from neurotrack.sim.simulate import simulate_batch
+
+    simulate_mod = importlib.import_module("neurotrack.sim.simulate")
+    counts = {"chunk": 0, "control": 0}
+
+    def counting(name, fn):
+        def counted(*args, **kwargs):
+            counts[name] += 1
+            return fn(*args, **kwargs)
+        return counted
+
+    monkeypatch.setattr(simulate_mod, "_chunk_fn", counting("chunk", simulate_mod._chunk_fn))
+    monkeypatch.setattr(simulate_mod, "control", counting("control", simulate_mod.control))
+    # new nested jits (no trace of theirs at hand) and no compiled program: this batch traces everything
+    monkeypatch.setattr(simulate_mod, "_segment_chunk_shared", jax.jit(lambda *a: simulate_mod._segment_chunk(*a)))
+    monkeypatch.setattr(simulate_mod, "_control_shared", jax.jit(lambda *a: simulate_mod._control(*a)))
+    monkeypatch.setattr(simulate_mod, "_COMPILED", {})
+    monkeypatch.setattr(simulate_mod, "stores_programs", lambda: False)
+    got = simulate_batch(_arm_loops(mode), devices=1, block=3, length_as_data=True)
+    assert got.compile_time_s > 0.0
+    assert counts == {"chunk": 1, "control": 1 if mode else 0}
+
+
 def test_a_run_in_segments_stops_where_it_diverged(monkeypatch):
     from neurotrack.sim.simulate import simulate_batch
 
