@@ -408,6 +408,7 @@ def test_a_segment_program_traces_its_chunk_and_its_controller_once(monkeypatch,
     monkeypatch.setattr(simulate_mod, "_control_shared", jax.jit(lambda *a: simulate_mod._control(*a)))
     monkeypatch.setattr(simulate_mod, "_COMPILED", {})
     monkeypatch.setattr(simulate_mod, "stores_programs", lambda: False)
+    jax.clear_caches()  # JAX's own trace of the segment program, from a test before with these types
     got = simulate_batch(_arm_loops(mode), devices=1, block=3, length_as_data=True)
     assert got.compile_time_s > 0.0
     assert counts == {"chunk": 1, "control": 1 if mode else 0}
