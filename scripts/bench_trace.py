@@ -15,6 +15,7 @@ import argparse
 import importlib
 import os
 import platform
+import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -24,17 +25,13 @@ from bench_table import emit
 PAIRS = ("two-link-arm--slotine-li", "mecanum--tlnac", "diffdrive-wheels--pid", "double-pendulum--rnn-pi")
 
 
-def _robot(pair: str) -> str:
-    robot = pair.split("--")[0]
-    return robot.replace("diffdrive-wmr-", "diffdrive:wmr-")  # a group's name spells the robot's ':' as '-'
-
-
 def measure(pairs: tuple[str, ...]) -> list[tuple[str, str, float, float, float, int]]:
     """(pair, mode, trace s, lower s, compile s, StableHLO lines) of each pair's segment programs."""
     import jax
 
     from neurotrack.results.runner import run_batch
     from neurotrack.workflows.league import LeagueSpec
+    from neurotrack.workflows.league.entrants import robots
     from neurotrack.workflows.league.plan import plan
     from neurotrack.workflows.league.programs import run_batches
 
@@ -58,7 +55,13 @@ def measure(pairs: tuple[str, ...]) -> list[tuple[str, str, float, float, float,
         sim._COMPILED[key] = exe
         return exe, t3 - t0
 
-    groups, *_ = plan(LeagueSpec(seeds=3, gains="shipped", plants=tuple(sorted({_robot(p) for p in pairs}))), 1)
+    by_group_name = {robot.replace(":", "-"): robot for robot in robots()}  # as ``plan.Group.name`` spells it
+    chosen = tuple(sorted({by_group_name.get(p.split("--")[0], "") for p in pairs} - {""}))
+    groups, *_ = plan(LeagueSpec(seeds=3, gains="shipped", plants=chosen), 1) if chosen else ([],)
+    unknown = sorted(set(pairs) - {g.name for g in groups})
+    if unknown:
+        raise ValueError(f"--pairs: no league group {', '.join(unknown)} (a group's name is ROBOT--CONTROLLER, "
+                         f"robots: {', '.join(sorted(by_group_name))})")
     sim.compiled = timed
     try:
         for g in groups:
@@ -79,7 +82,11 @@ def main() -> int:
     import neurotrack
 
     neurotrack.configure()
-    rows = measure(tuple(args.pairs))
+    try:
+        rows = measure(tuple(args.pairs))
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
     lines = ["# A league program's trace, lowering and compile, apart", "",
              f"{platform.node()}, {os.cpu_count()} CPU cores, {time.strftime('%Y-%m-%d %H:%M')}; "
              f"`python scripts/bench_trace.py --pairs {' '.join(args.pairs)}` (one process, every cache off)", "",

@@ -48,19 +48,18 @@ def _record(loop: ClosedLoop, s: State, t: Array, u: Array, signals: dict[str, A
     return loop.record(s, t, u, signals, sdot)
 
 
-# Nested jits, each traced and lowered once for all its calls with the same types: the loop's derivative and a
-# record. XLA inlines them, so the program compiled is the one the calls traced one by one give; a scenario
-# traces and lowers faster, which is what a warm start without the program store (the persistent compilation
-# cache saves compiling, not tracing) spends most of its time on.
-_derivative_shared = jax.jit(_derivative)
-_record_shared = jax.jit(_record)
-
-
 def _control(loop: ClosedLoop, c: Any, y: Any, z: Array, t: Array) -> tuple[Array, Any, dict[str, Array]]:
     return control(loop, c, y, RefView(loop.reference, z, t))
 
 
-# A sampled loop's controller period: shaping its loop's first-kept carry and the period itself trace it once
+# Nested jits, each traced and lowered once for all its calls with the same types: the loop's derivative, a
+# record, a sampled period's control (and a segment's chunk, ``_segment_chunk_shared``), so that shaping a loop's
+# carry (``zeros_shaped``, ``jax.eval_shape``) and the loop itself trace them once. XLA inlines them, so the program
+# compiled is the one the calls traced one by one give; a scenario traces and lowers faster, which is what a warm
+# start without the program store (the persistent compilation cache saves compiling, not tracing) spends most of its
+# time on, and a cold league program a third of its compile (docs/benchmarks.md).
+_derivative_shared = jax.jit(_derivative)
+_record_shared = jax.jit(_record)
 _control_shared = jax.jit(_control)
 
 
@@ -200,8 +199,7 @@ def _segment_chunk(loop: ClosedLoop, n: Array, carry: tuple, xs: tuple) -> tuple
     return _chunk_fn(loop, n, stage_loop=True)(carry, xs)
 
 
-# A segment's chunk: shaping its record buffers and its loop trace it once
-_segment_chunk_shared = jax.jit(_segment_chunk)
+_segment_chunk_shared = jax.jit(_segment_chunk)  # a nested jit, as ``_derivative_shared``: traced once
 
 
 def run_segment(loop: ClosedLoop, carry: tuple, j0: Array, count: Array, n: Array) -> tuple[tuple, dict]:
