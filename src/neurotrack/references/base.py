@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import jax
@@ -72,8 +73,11 @@ class RefView:
     z: Array
     t: Array
 
-    @property
+    @cached_property
     def zdot(self) -> Array:
+        """ż at (z, t), evaluated once a view: the loop's derivative and a law's ``rate`` read the same one. XLA
+        does not merge two evaluations where a ``lax.cond`` picks the reference (``Selected``), and a wheeled
+        robot's velocity profile then ran its derivative twice an RK4 stage."""
         return self.reference.derivative(self.z, self.t)
 
     def sample(self) -> dict[str, Array]:

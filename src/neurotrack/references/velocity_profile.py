@@ -60,8 +60,10 @@ class VelocityProfile(Reference):
         seg = jnp.asarray(self.segments)
         dur = seg[:, 0]
         starts = jnp.concatenate([jnp.zeros(1), jnp.cumsum(dur)[:-1]])
-        i = jnp.clip(jnp.searchsorted(starts, t, side="right") - 1, 0, seg.shape[0] - 1)
-        d, v0, v1, w0, w1, turn, k0, k1 = (seg[i, k] for k in range(8))
+        # the segment t is in: how many start at or before it (a compare and a sum, where searchsorted is a loop),
+        # its row read once (one gather, not one an entry)
+        i = jnp.clip(jnp.sum(starts <= t) - 1, 0, seg.shape[0] - 1)
+        d, v0, v1, w0, w1, turn, k0, k1 = seg[i]
         tau = jnp.clip(t - starts[i], 0.0, d)
         blend = 0.5 * (1.0 - cos_sin(jnp.pi * tau / d)[0])
         bump = (turn / d) * (1.0 - cos_sin(2.0 * jnp.pi * tau / d)[0])
