@@ -3,15 +3,18 @@
 compile, timed apart for each segment program of some pairs' shipped-gain groups (one process, the program store
 and JAX's persistent cache off, so every program is traced and compiled here).
 
-    python scripts/bench_trace.py [--pairs PAIR ...] [--out docs/bench/league_trace.md]
+    python scripts/bench_trace.py [--pairs PAIR ... | --pairs all] [--no-run] [--out docs/bench/league_trace.md]
 
 A pair is a league group's name (``two-link-arm--slotine-li``; ``neurotrack league`` writes them in
-``OUT/groups/``). Prints the table and writes it to ``--out``; the figures go into docs/benchmarks.md.
+``OUT/groups/``); ``all``: every group of the default league at the shipped gains. ``--no-run``: each program is
+traced, lowered and compiled for its first block, and no batch is run (the whole league's programs in minutes).
+Prints the table, with a row a robot, and writes it to ``--out``; the figures go into docs/benchmarks.md.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib
 import os
 import platform
@@ -25,15 +28,17 @@ from bench_table import emit
 PAIRS = ("two-link-arm--slotine-li", "mecanum--tlnac", "diffdrive-wheels--pid", "double-pendulum--rnn-pi")
 
 
-def measure(pairs: tuple[str, ...]) -> list[tuple[str, str, float, float, float, int]]:
-    """(pair, mode, trace s, lower s, compile s, StableHLO lines) of each pair's segment programs."""
+def measure(pairs: tuple[str, ...], run: bool = True) -> list[tuple[str, str, float, float, float, int]]:
+    """(pair, mode, trace s, lower s, compile s, StableHLO lines) of each pair's segment programs; ``run``: the
+    batches run too (as the league runs them), else each program is compiled for its first block alone."""
     import jax
+    import numpy as np
 
     from neurotrack.results.runner import run_batch
     from neurotrack.workflows.league import LeagueSpec
     from neurotrack.workflows.league.entrants import robots
     from neurotrack.workflows.league.plan import plan
-    from neurotrack.workflows.league.programs import run_batches
+    from neurotrack.workflows.league.programs import batches, one_reference, run_batches
 
     jax.config.update("jax_enable_compilation_cache", False)
     sim = importlib.import_module("neurotrack.sim.simulate")
@@ -55,27 +60,49 @@ def measure(pairs: tuple[str, ...]) -> list[tuple[str, str, float, float, float,
         sim._COMPILED[key] = exe
         return exe, t3 - t0
 
+    def compile_only(loops: Any, layout: tuple[int, int]) -> None:
+        """``_timed_segments`` up to its programs: the first block's, compiled (through ``timed``), none run."""
+        one_segment = dataclasses.replace(loops.sim, t_final=sim.SEGMENT_RECORDS * loops.sim.record_dt)
+        program = jax.tree_util.tree_map(lambda a: sim._split(a, layout), dataclasses.replace(loops, sim=one_segment))
+        lp = sim.to_precision(jax.tree_util.tree_map(lambda a: a[0], program), loops.sim.precision)
+        x = sim.to_precision(sim._initial_float64(sim._initial_stacked, lp), loops.sim.precision)
+        n = np.int32(loops.sim.n_records)
+        start = (x, np.zeros(layout[1], bool), np.full(layout[1], n, np.int32))
+        sim.compiled(sim._batched_segment, lp, sim._shared_of(lp), start, np.int32(0), np.int32(1), n,
+                     precision=loops.sim.precision)
+
+    def compile_group(scenarios: list) -> None:
+        placed = one_reference(scenarios)
+        for idx, block in batches(placed):
+            sim.simulate_batch([placed[i].loop for i in idx], devices=1, block=block, length_as_data=True)
+
     by_group_name = {robot.replace(":", "-"): robot for robot in robots()}  # as ``plan.Group.name`` spells it
-    chosen = tuple(sorted({by_group_name.get(p.split("--")[0], "") for p in pairs} - {""}))
-    groups, *_ = plan(LeagueSpec(seeds=3, gains="shipped", plants=chosen), 1) if chosen else ([],)
+    every = pairs == ("all",)
+    chosen = None if every else tuple(sorted({by_group_name.get(p.split("--")[0], "") for p in pairs} - {""}))
+    groups, *_ = plan(LeagueSpec(seeds=3, gains="shipped", plants=chosen), 1) if every or chosen else ([],)
+    pairs = tuple(g.name for g in groups) if every else pairs
     unknown = sorted(set(pairs) - {g.name for g in groups})
     if unknown:
         raise ValueError(f"--pairs: no league group {', '.join(unknown)} (a group's name is ROBOT--CONTROLLER, "
                          f"robots: {', '.join(sorted(by_group_name))})")
+    real_segments = sim._timed_segments
     sim.compiled = timed
+    if not run:
+        sim._timed_segments = compile_only
     try:
         for g in groups:
             if g.name in pairs:
                 current[0] = g.name
-                run_batches(g.scenarios(), run_batch)
+                run_batches(g.scenarios(), run_batch) if run else compile_group(g.scenarios())
     finally:
-        sim.compiled = real
+        sim.compiled, sim._timed_segments = real, real_segments
     return rows
 
 
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--pairs", nargs="+", default=list(PAIRS))
+    ap.add_argument("--no-run", action="store_true", help="compile each program for its first block, run nothing")
     ap.add_argument("--out", type=Path, default=Path("docs/bench/league_trace.md"))
     args = ap.parse_args()
     os.environ["NEUROTRACK_NO_STORE"] = "1"
@@ -83,16 +110,25 @@ def main() -> int:
 
     neurotrack.configure()
     try:
-        rows = measure(tuple(args.pairs))
+        rows = measure(tuple(args.pairs), run=not args.no_run)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     lines = ["# A league program's trace, lowering and compile, apart", "",
              f"{platform.node()}, {os.cpu_count()} CPU cores, {time.strftime('%Y-%m-%d %H:%M')}; "
-             f"`python scripts/bench_trace.py --pairs {' '.join(args.pairs)}` (one process, every cache off)", "",
+             f"`python scripts/bench_trace.py --pairs {' '.join(args.pairs)}{' --no-run' if args.no_run else ''}` "
+             "(one process, every cache off)", "",
              "| pair | program | trace s | lower s | XLA compile s | StableHLO lines |",
              "|---|---|---:|---:|---:|---:|"]
     lines += [f"| `{p}` | {mode} | {t:.2f} | {lo:.2f} | {c:.2f} | {n} |" for p, mode, t, lo, c, n in rows]
+    robots_: dict[str, list] = {}
+    for r in rows:
+        robots_.setdefault(r[0].split("--")[0], []).append(r)
+    if len(robots_) > 1:
+        for robot, rs in robots_.items():
+            t, lo, c = (sum(r[i] for r in rs) for i in (2, 3, 4))
+            lines += [f"| `{robot}` | {len(rs)} programs, {(t + lo + c) / len(rs):.2f} s each | {t:.1f} | {lo:.1f} | "
+                      f"{c:.1f} | |"]
     total = [sum(r[i] for r in rows) for i in (2, 3, 4)]
     lines += [f"| all | {len(rows)} programs | {total[0]:.1f} | {total[1]:.1f} | {total[2]:.1f} | |"]
     emit(lines, args.out)
