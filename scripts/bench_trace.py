@@ -93,7 +93,10 @@ def measure(pairs: tuple[str, ...], run: bool = True) -> list[tuple[str, str, fl
         for g in groups:
             if g.name in pairs:
                 current[0] = g.name
-                run_batches(g.scenarios(), run_batch) if run else compile_group(g.scenarios())
+                if run:
+                    run_batches(g.scenarios(), run_batch)
+                else:
+                    compile_group(g.scenarios())
     finally:
         sim.compiled, sim._timed_segments = real, real_segments
     return rows
