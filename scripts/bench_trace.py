@@ -6,15 +6,15 @@ and JAX's persistent cache off, so every program is traced and compiled here).
     python scripts/bench_trace.py [--pairs PAIR ... | --pairs all] [--no-run] [--out docs/bench/league_trace.md]
 
 A pair is a league group's name (``two-link-arm--slotine-li``; ``neurotrack league`` writes them in
-``OUT/groups/``); ``all``: every group of the default league at the shipped gains. ``--no-run``: each program is
-traced, lowered and compiled for its first block, and no batch is run (the whole league's programs in minutes).
+``OUT/groups/``); ``all``: every group of the default league at the shipped gains. ``--no-run``: each batch stops where
+the engine has compiled its program, so no batch runs (the whole league's programs in minutes).
 Prints the table, with a row a robot, and writes it to ``--out``; the figures go into docs/benchmarks.md.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
+import contextlib
 import importlib
 import os
 import platform
@@ -25,14 +25,18 @@ from typing import Any
 
 from bench_table import emit
 
+
+class _Compiled(Exception):  # noqa: N818 - not an error: a batch stopped where its program is compiled
+    """Raised by ``--no-run``'s compile once a batch's segment program is there, before the batch would run."""
+
+
 PAIRS = ("two-link-arm--slotine-li", "mecanum--tlnac", "diffdrive-wheels--pid", "double-pendulum--rnn-pi")
 
 
 def measure(pairs: tuple[str, ...], run: bool = True) -> list[tuple[str, str, float, float, float, int]]:
     """(pair, mode, trace s, lower s, compile s, StableHLO lines) of each pair's segment programs; ``run``: the
-    batches run too (as the league runs them), else each program is compiled for its first block alone."""
+    batches run too (as the league runs them), else each batch stops where the engine has its program compiled."""
     import jax
-    import numpy as np
 
     from neurotrack.results.runner import run_batch
     from neurotrack.workflows.league import LeagueSpec
@@ -46,7 +50,11 @@ def measure(pairs: tuple[str, ...], run: bool = True) -> list[tuple[str, str, fl
 
     def timed(fn: Any, *args: Any, precision: str = "float64", wrap: Any = jax.jit) -> tuple[Any, float]:
         key = (fn, wrap, precision, sim._signature(args))
-        if fn is not sim._batched_segment or key in sim._COMPILED:
+        if fn is not sim._batched_segment:
+            return real(fn, *args, precision=precision, wrap=wrap)
+        if key in sim._COMPILED:
+            if not run:
+                raise _Compiled
             return real(fn, *args, precision=precision, wrap=wrap)
         with jax.enable_x64(precision == "float64"):
             t0 = time.perf_counter()
@@ -58,23 +66,16 @@ def measure(pairs: tuple[str, ...], run: bool = True) -> list[tuple[str, str, fl
             t3 = time.perf_counter()
         rows.append((current[0], args[0].sim.mode, t1 - t0, t2 - t1, t3 - t2, lowered.as_text().count("\n")))
         sim._COMPILED[key] = exe
+        if not run:
+            raise _Compiled  # the engine's own batch, up to its program: nothing of it runs
         return exe, t3 - t0
 
-    def compile_only(loops: Any, layout: tuple[int, int]) -> None:
-        """``_timed_segments`` up to its programs: the first block's, compiled (through ``timed``), none run."""
-        one_segment = dataclasses.replace(loops.sim, t_final=sim.SEGMENT_RECORDS * loops.sim.record_dt)
-        program = jax.tree_util.tree_map(lambda a: sim._split(a, layout), dataclasses.replace(loops, sim=one_segment))
-        lp = sim.to_precision(jax.tree_util.tree_map(lambda a: a[0], program), loops.sim.precision)
-        x = sim.to_precision(sim._initial_float64(sim._initial_stacked, lp), loops.sim.precision)
-        n = np.int32(loops.sim.n_records)
-        start = (x, np.zeros(layout[1], bool), np.full(layout[1], n, np.int32))
-        sim.compiled(sim._batched_segment, lp, sim._shared_of(lp), start, np.int32(0), np.int32(1), n,
-                     precision=loops.sim.precision)
-
     def compile_group(scenarios: list) -> None:
+        """The group's batches as the league makes them, each stopped once its segment program is compiled."""
         placed = one_reference(scenarios)
         for idx, block in batches(placed):
-            sim.simulate_batch([placed[i].loop for i in idx], devices=1, block=block, length_as_data=True)
+            with contextlib.suppress(_Compiled):
+                sim.simulate_batch([placed[i].loop for i in idx], devices=1, block=block, length_as_data=True)
 
     by_group_name = {robot.replace(":", "-"): robot for robot in robots()}  # as ``plan.Group.name`` spells it
     every = pairs == ("all",)
@@ -85,10 +86,7 @@ def measure(pairs: tuple[str, ...], run: bool = True) -> list[tuple[str, str, fl
     if unknown:
         raise ValueError(f"--pairs: no league group {', '.join(unknown)} (a group's name is ROBOT--CONTROLLER, "
                          f"robots: {', '.join(sorted(by_group_name))})")
-    real_segments = sim._timed_segments
     sim.compiled = timed
-    if not run:
-        sim._timed_segments = compile_only
     try:
         for g in groups:
             if g.name in pairs:
@@ -98,7 +96,7 @@ def measure(pairs: tuple[str, ...], run: bool = True) -> list[tuple[str, str, fl
                 else:
                     compile_group(g.scenarios())
     finally:
-        sim.compiled, sim._timed_segments = real, real_segments
+        sim.compiled = real
     return rows
 
 
