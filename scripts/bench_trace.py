@@ -33,9 +33,11 @@ class _Compiled(Exception):  # noqa: N818 - not an error: a batch stopped where 
 PAIRS = ("two-link-arm--slotine-li", "mecanum--tlnac", "diffdrive-wheels--pid", "double-pendulum--rnn-pi")
 
 
-def measure(pairs: tuple[str, ...], run: bool = True) -> list[tuple[str, str, float, float, float, int]]:
+def measure(pairs: tuple[str, ...], run: bool = True, quick: bool = False
+            ) -> list[tuple[str, str, float, float, float, int]]:
     """(pair, mode, trace s, lower s, compile s, StableHLO lines) of each pair's segment programs; ``run``: the
-    batches run too (as the league runs them), else each batch stops where the engine has its program compiled."""
+    batches run too (as the league runs them), else each batch stops where the engine has its program compiled;
+    ``quick``: the groups of ``neurotrack league --quick``."""
     import jax
 
     from neurotrack.results.runner import run_batch
@@ -80,7 +82,8 @@ def measure(pairs: tuple[str, ...], run: bool = True) -> list[tuple[str, str, fl
     by_group_name = {robot.replace(":", "-"): robot for robot in robots()}  # as ``plan.Group.name`` spells it
     every = pairs == ("all",)
     chosen = None if every else tuple(sorted({by_group_name.get(p.split("--")[0], "") for p in pairs} - {""}))
-    groups, *_ = plan(LeagueSpec(seeds=3, gains="shipped", plants=chosen), 1) if every or chosen else ([],)
+    groups, *_ = plan(LeagueSpec(seeds=2 if quick else 3, gains="shipped", plants=chosen,
+                                                  quick=quick), 1) if every or chosen else ([],)
     pairs = tuple(g.name for g in groups) if every else pairs
     unknown = sorted(set(pairs) - {g.name for g in groups})
     if unknown:
@@ -104,6 +107,7 @@ def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("--pairs", nargs="+", default=list(PAIRS))
     ap.add_argument("--no-run", action="store_true", help="compile each program for its first block, run nothing")
+    ap.add_argument("--quick", action="store_true", help="the groups of neurotrack league --quick")
     ap.add_argument("--out", type=Path, default=Path("docs/bench/league_trace.md"))
     args = ap.parse_args()
     os.environ["NEUROTRACK_NO_STORE"] = "1"
@@ -111,13 +115,14 @@ def main() -> int:
 
     neurotrack.configure()
     try:
-        rows = measure(tuple(args.pairs), run=not args.no_run)
+        rows = measure(tuple(args.pairs), run=not args.no_run, quick=args.quick)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     lines = ["# A league program's trace, lowering and compile, apart", "",
              f"{platform.node()}, {os.cpu_count()} CPU cores, {time.strftime('%Y-%m-%d %H:%M')}; "
-             f"`python scripts/bench_trace.py --pairs {' '.join(args.pairs)}{' --no-run' if args.no_run else ''}` "
+             f"`python scripts/bench_trace.py --pairs {' '.join(args.pairs)}{' --no-run' if args.no_run else ''}"
+             f"{' --quick' if args.quick else ''}` "
              "(one process, every cache off)", "",
              "| pair | program | trace s | lower s | XLA compile s | StableHLO lines |",
              "|---|---|---:|---:|---:|---:|"]

@@ -12,6 +12,7 @@ import pytest
 
 from neurotrack.workflows.league import LeagueSpec, run_league
 from neurotrack.workflows.league.outputs import fmt_interval, markdown
+from neurotrack.workflows.league.programs import run_batches
 from neurotrack.workflows.league.stats import Interval, cell_table, interval, winners
 
 SPEC = LeagueSpec(plants=("two-link-arm",), controllers=("pid", "computed-torque", "computed-torque-oracle"),
@@ -146,13 +147,41 @@ def test_the_report_renders_a_league_directory(league, tmp_path):
         assert fmt_interval(rec) in page
 
 
-def test_every_shipped_gain_group_runs_before_any_tuned_one():
-    """A pair's tuned group is its shipped group's programs: run after every shipped one, it loads what they stored
-    instead of a second worker compiling the same program at the same time. The order is otherwise kept."""
+def test_a_pairs_groups_are_one_job_in_the_order_of_its_first_group():
     from types import SimpleNamespace
 
-    from neurotrack.workflows.league.run import compile_once_order
+    from neurotrack.workflows.league.run import pair_jobs
 
-    groups = [SimpleNamespace(name=f"{p}{'--tuned' * t}", entrant=SimpleNamespace(gains="tuned" if t else "shipped"))
-              for p in ("a", "b", "c") for t in (False, True)]
-    assert [g.name for g in compile_once_order(groups)] == ["a", "b", "c", "a--tuned", "b--tuned", "c--tuned"]
+    groups = [SimpleNamespace(name=f"{p}{'--tuned' * t}", entrant=SimpleNamespace(name=p))
+              for p, t in (("a", False), ("b", False), ("a", True), ("c", True), ("c", False))]
+    assert [[g.name for g in job] for job in pair_jobs(groups)] == [["a", "a--tuned"], ["b"], ["c--tuned", "c"]]
+
+
+def test_a_pairs_shipped_and_tuned_groups_run_in_the_same_batches_and_keep_their_own_rows(monkeypatch):
+    """Together, the two groups are one batch of twice the runs; each group's rows are the ones it gets alone (to
+    rounding: another block width), the tuned ones at the tuned gains."""
+    from neurotrack.workflows.league import run as league_run
+    from neurotrack.workflows.league.plan import plan, with_tuned
+    from neurotrack.workflows.league.tuned import shipped_tuned
+
+    spec = LeagueSpec(plants=("two-link-arm",), controllers=("pid",), conditions=("nominal", "wrong-model"),
+                      references=("paper",), seeds=2)
+    shipped, tuned = with_tuned(plan(spec)[0], shipped_tuned()[1], "both")[0]
+    sizes: list[int] = []
+
+    def counted(scenarios, **kw):
+        sizes.append(len(scenarios))
+        return league_run.run_batch(scenarios, **kw)
+
+    monkeypatch.setattr(league_run, "run_batches", lambda scs, run: run_batches(scs, counted))
+    together, *_ = league_run.run_pair([shipped, tuned])
+    assert sizes == [8]
+    alone = [league_run.run_pair([g])[0][0] for g in (shipped, tuned)]
+    assert sizes == [8, 4, 4]
+    for both, one, g in zip(together, alone, (shipped, tuned), strict=True):
+        a, b = pd.DataFrame(both), pd.DataFrame(one)
+        assert set(a["gains"]) == {g.entrant.gains} and list(a["seed"]) == list(b["seed"])
+        numeric = [c for c in a.columns if a[c].dtype.kind == "f"]
+        np.testing.assert_allclose(a[numeric].to_numpy(float), b[numeric].to_numpy(float), rtol=1e-9, atol=1e-12)
+    errors = [pd.DataFrame(rows)["league.error_rms_steady"].to_numpy() for rows in together]
+    assert not np.allclose(*errors)  # the tuned runs ran their own gains

@@ -52,6 +52,11 @@ class Condition:
     references: tuple[str, ...] = ()         # the references it runs on (none: every one)
     default: bool = True                     # in the league when --conditions does not name the conditions
 
+    @property
+    def reads_peaks(self) -> bool:
+        """Whether a change of it is scaled by the plant's nominal peaks (``peak``, ``add_peak``)."""
+        return any(c.peak is not None or c.add_peak != 0.0 for c in self.changes)
+
 
 @dataclass(frozen=True)
 class ReferenceDef:

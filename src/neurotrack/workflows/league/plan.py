@@ -18,9 +18,11 @@ from neurotrack.workflows.league.pool import map_jobs
 from neurotrack.workflows.league.spec import LeagueSpec, resolve
 from neurotrack.workflows.league.tuning import Tuned, doc_key
 
-ROW_VERSION = "league-rows/7"  # bump when the rows of a group are computed differently (4: on one device; 5: the
+NO_PEAKS = Peaks((), ())  # what a cell is given where no condition reads the peaks (``plan``)
+ROW_VERSION = "league-rows/8"  # bump when the rows of a group are computed differently (4: on one device; 5: the
 # engine's one-copy loops and its random numbers drawn ahead; 6: a pair's references one program, the length as data,
-# one block a program; 7: a block of one pick evaluates its reference alone: rounding-level moves)
+# one block a program; 7: a block of one pick evaluates its reference alone; 8: a pair's shipped and tuned groups in
+# the same batches: rounding-level moves)
 
 
 @dataclass
@@ -48,7 +50,8 @@ class Group:
 
 def plan(spec: LeagueSpec, workers: int = 1) -> tuple[list[Group], dict[str, str], dict[str, Peaks],
                                                       list[Condition]]:
-    """Every group to run, the (pair, reference) combinations that do not apply (and why), the peaks used.
+    """Every group to run, the (pair, reference) combinations that do not apply (and why), the peaks used (none
+    where no condition reads them).
     Every cell's overrides are checked here, on one seed per condition: a condition a pair refuses fails the
     league before anything runs."""
     cat, conds, refs = resolve(spec)
@@ -65,6 +68,9 @@ def plan(spec: LeagueSpec, workers: int = 1) -> tuple[list[Group], dict[str, str
                 continue
             placed_.setdefault(e.name, []).append((ref, *got))
             need.setdefault(e.robot, (e, {}))[1].setdefault(ref.name, got[0])
+    # the oracle's runs only where a condition is scaled by them (not --quick's nominal, payload, wrong-model)
+    if not any(c.reads_peaks for c in (cat.seeded, *conds)):
+        need = {}
     jobs = [(e, list(docs.values())) for e, docs in need.values()]
     found = map_jobs(_peaks_job, jobs, workers)
     peaks = {f"{robot}|{ref}": pk for (robot, (_, docs)), per_ref in zip(need.items(), found, strict=True)
@@ -87,7 +93,8 @@ def _group(e: Entrant, on: list[tuple[ReferenceDef, dict, Any]], conds: list[Con
                 continue
             for s in range(spec.seeds):
                 rng = cell_rng(spec.seed, e, ref.name, cond.name, s)
-                pairs, why = cell_overrides(e, base, cond, seeded, peaks[f"{e.robot}|{ref.name}"], rng)
+                pk = peaks[f"{e.robot}|{ref.name}"] if peaks else NO_PEAKS
+                pairs, why = cell_overrides(e, base, cond, seeded, pk, rng)
                 if any(k == "sim.mode" for k, _ in pairs) or dict(pairs).get("sim.noise_std"):
                     pairs.append(("sim.noise_seed", 1000 * spec.seed + s))
                 if s == 0:  # refused here, before anything runs

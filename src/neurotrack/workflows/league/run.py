@@ -3,7 +3,8 @@
 Work is done per *group* (``plan.Group``), one pair on every reference: its cells (references × conditions ×
 seeds) are built, split by compiled program (``programs``: the paper's reference and the shipped ones one
 program, ``sensing``, which samples the law, another) and length, and each part run as one vmapped batch
-(``results.runner.run_batch``), in worker processes (``pool``). A group's rows are written, as they arrive, to
+(``results.runner.run_batch``), in worker processes (``pool``); a pair's groups at its shipped and tuned gains are
+one job, their cells in the same batches (``run_pair``). A group's rows are written, as they arrive, to
 ``OUT/groups/GROUP.parquet`` (atomically, with the group's key in its metadata: a SHA-256 of its placed
 scenarios' resolved tables, its documents and every cell's overrides): a killed league loses only the groups in
 flight, and a rerun with the same ``--out`` skips every group whose file is there with its key, recomputing one
@@ -55,11 +56,14 @@ class LeagueOutcome:
     files: list[Path] = field(default_factory=list)
 
 
-def run_group(g: Group) -> tuple[list[dict[str, Any]], float, float, float]:
-    """The rows of a group's cells (batches by compiled program and length, ``programs``), the compile time and
-    run time it took and the robot-steps it ran."""
-    scenarios = g.scenarios()
-    rows: list[dict[str, Any] | None] = [None] * len(g.cells)
+def run_pair(groups: list[Group]) -> tuple[list[list[dict[str, Any]]], float, float, float]:
+    """The rows of each of a pair's groups (its shipped and tuned gains: the same programs, the gains are numbers),
+    their cells run together (batches by compiled program and length, ``programs``: twice the runs a batch, so
+    wider blocks and half the calls), the compile time and run time it took and the robot-steps it ran. A group's
+    rows depend at rounding level on the runs beside it in a block (another width vectorizes differently)."""
+    scenarios = [sc for g in groups for sc in g.scenarios()]
+    cells = [(g, cell) for g in groups for cell in g.cells]
+    rows: list[dict[str, Any] | None] = [None] * len(cells)
     compile_s = run_s = steps = 0.0
     # one device: the league's processes fill the cores, and a single-device program is one the program store
     # loads without tracing (a warm group is then mostly its run: docs/benchmarks.md, the league)
@@ -68,7 +72,7 @@ def run_group(g: Group) -> tuple[list[dict[str, Any]], float, float, float]:
         run_s += sum(r.wall_time_s for r in results)
         steps += sum(scenarios[i].loop.sim.t_final / scenarios[i].loop.sim.dt for i in idx)
         for i, r in zip(idx, results, strict=True):
-            labels, sc = g.cells[i][0], scenarios[i]
+            (g, (labels, _)), sc = cells[i], scenarios[i]
             row = result_row(labels["pair"], r, labels)
             del row["label"]
             row["gains"] = g.entrant.gains
@@ -77,14 +81,21 @@ def run_group(g: Group) -> tuple[list[dict[str, Any]], float, float, float]:
             row.update(drift_columns(r, coordinates(row, names), tuple(sc.loop.controller.learned)))
             row["notes"] = "; ".join(g.notes.get(labels["condition"], []))
             rows[i] = row
-    return [r for r in rows if r is not None], compile_s, run_s, steps
+    out, start = [], 0
+    for g in groups:
+        out.append([r for r in rows[start:start + len(g.cells)] if r is not None])
+        start += len(g.cells)
+    return out, compile_s, run_s, steps
 
 
-def compile_once_order(todo: list[Group]) -> list[Group]:
-    """The groups to run, every pair's shipped-gain group before any tuned-gain one. A pair's two groups are the
-    same programs (the gains are numbers, not structure): run side by side, two workers compiled each program at
-    once, each for itself; in this order the tuned groups load what the shipped ones stored."""
-    return sorted(todo, key=lambda g: g.entrant.gains == "tuned")
+def pair_jobs(todo: list[Group]) -> list[list[Group]]:
+    """The groups to run as jobs, one a pair (its groups at each gains still to run, in their order), in the order
+    of each pair's first group. Apart, a pair's tuned group ran after every shipped one to load the programs they
+    stored (two workers side by side compiled each program at once, each for itself)."""
+    jobs: dict[str, list[Group]] = {}
+    for g in todo:
+        jobs.setdefault(g.entrant.name, []).append(g)
+    return list(jobs.values())
 
 
 def group_path(out: Path, g: Group) -> Path:
@@ -129,21 +140,23 @@ def run_league(spec: LeagueSpec, out: str | Path, console: Console | None = None
         tuned, meta, tune_s = tuned_gains(spec, groups, out, workers, console, scheduler)
         groups, untuned = with_tuned(groups, tuned, spec.gains)
         frames = {g.name: _done(group_path(out, g), g.key) for g in groups}
-        todo = compile_once_order([g for g in groups if frames[g.name] is None])
+        todo = pair_jobs([g for g in groups if frames[g.name] is None])
         columns = (TextColumn("league"), BarColumn(), MofNCompleteColumn(), TextColumn("groups"),
                    TimeElapsedColumn())
         with Progress(*columns, console=console, transient=False) as progress:
-            task = progress.add_task("", total=len(groups), completed=len(groups) - len(todo))
-            for g, (rows, c, r, n) in zip(todo, map_jobs(run_group, todo, workers, scheduler), strict=True):
+            computed = sum(len(job) for job in todo)
+            task = progress.add_task("", total=len(groups), completed=len(groups) - computed)
+            for job, (per_group, c, r, n) in zip(todo, map_jobs(run_pair, todo, workers, scheduler), strict=True):
                 compile_s, run_s, steps = compile_s + c, run_s + r, steps + n
-                _write_group(group_path(out, g), g, rows)
-                frames[g.name] = pd.DataFrame(rows)
-                progress.advance(task)
+                for g, rows in zip(job, per_group, strict=True):
+                    _write_group(group_path(out, g), g, rows)
+                    frames[g.name] = pd.DataFrame(rows)
+                    progress.advance(task)
         for g in groups:  # a group written before rows had a gains column
             frames[g.name] = frames[g.name].assign(gains=g.entrant.gains)
         rows = pd.concat([frames[g.name] for g in groups], ignore_index=True)
-        summary = {"spec": asdict(spec), "commit": commit(), "groups": len(groups), "groups_computed": len(todo),
-                   "groups_resumed": len(groups) - len(todo), "cells": int(len(rows)),
+        summary = {"spec": asdict(spec), "commit": commit(), "groups": len(groups), "groups_computed": computed,
+                   "groups_resumed": len(groups) - computed, "cells": int(len(rows)),
                    "not_applicable": skipped, "peaks": {k: asdict(v) for k, v in peaks.items()},
                    "conditions": {c.name: c.about for c in conds}, "workers": workers, "scheduler": scheduler,
                    "robot_steps": steps, "run_s": run_s,
