@@ -7,7 +7,8 @@ and JAX's persistent cache off, so every program is traced and compiled here).
 
 A pair is a league group's name (``two-link-arm--slotine-li``; ``neurotrack league`` writes them in
 ``OUT/groups/``); ``all``: every group of the default league at the shipped gains. ``--no-run``: each batch stops where
-the engine has compiled its program, so no batch runs (the whole league's programs in minutes).
+the engine has compiled its program, so no batch runs (the whole league's programs in minutes). ``--quick``: the
+quick league's groups, each pair's shipped and tuned gains in one batch, as ``neurotrack league --quick`` runs them.
 Prints the table, with a row a robot, and writes it to ``--out``; the figures go into docs/benchmarks.md.
 """
 
@@ -37,14 +38,15 @@ def measure(pairs: tuple[str, ...], run: bool = True, quick: bool = False
             ) -> list[tuple[str, str, float, float, float, int]]:
     """(pair, mode, trace s, lower s, compile s, StableHLO lines) of each pair's segment programs; ``run``: the
     batches run too (as the league runs them), else each batch stops where the engine has its program compiled;
-    ``quick``: the groups of ``neurotrack league --quick``."""
+    ``quick``: the groups of ``neurotrack league --quick``, a pair's two gains in one batch as it runs them."""
     import jax
 
     from neurotrack.results.runner import run_batch
     from neurotrack.workflows.league import LeagueSpec
     from neurotrack.workflows.league.entrants import robots
-    from neurotrack.workflows.league.plan import plan
+    from neurotrack.workflows.league.plan import plan, with_tuned
     from neurotrack.workflows.league.programs import batches, one_reference, run_batches
+    from neurotrack.workflows.league.tuned import shipped_tuned
 
     jax.config.update("jax_enable_compilation_cache", False)
     sim = importlib.import_module("neurotrack.sim.simulate")
@@ -89,15 +91,19 @@ def measure(pairs: tuple[str, ...], run: bool = True, quick: bool = False
     if unknown:
         raise ValueError(f"--pairs: no league group {', '.join(unknown)} (a group's name is ROBOT--CONTROLLER, "
                          f"robots: {', '.join(sorted(by_group_name))})")
+    # --quick runs both gains (its target's league): a pair's tuned group shares its shipped one's batches
+    both = with_tuned(groups, shipped_tuned()[1], "both")[0] if quick else []
+    twins = {g.name.removesuffix("--tuned"): g for g in both if g.entrant.gains == "tuned"}
     sim.compiled = timed
     try:
         for g in groups:
             if g.name in pairs:
                 current[0] = g.name
+                scenarios = g.scenarios() + (twins[g.name].scenarios() if g.name in twins else [])
                 if run:
-                    run_batches(g.scenarios(), run_batch)
+                    run_batches(scenarios, run_batch)
                 else:
-                    compile_group(g.scenarios())
+                    compile_group(scenarios)
     finally:
         sim.compiled = real
     return rows

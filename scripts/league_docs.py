@@ -54,10 +54,10 @@ INTRO = """
   law rejects within 12 V: on that path every law ends <<MECANUM_RANGE>> m off, the oracle <<MECANUM_ORACLE>> m. That
   cell measures the robot, not the laws; on the league's slower paths most tuned laws reject the same condition to
   millimetres.
-- **Times**: the line above is the last run into the league's directory: this league, cold (every program
-  compiled, nothing resumed), two worker processes on 2 cores, 2026-12-24 ("6509b68-dirty" above: that commit with
-  the order of its groups that the next one commits, `run.compile_once_order`; a group's rows do not depend on
-  it). The tuned gains it runs were made by `--tune` (2026-12-24, on the robots with their torque limits): 1548 s
+- **Times**: the line above is the last run into the league's directory: this league, every group computed
+  (nothing resumed, the programs compiled but for what the program store kept), two worker processes on 2 cores,
+  2026-12-25 (each pair's shipped and tuned groups one job in the same batches, `run.run_pair`). The tuned gains it
+  runs were made by `--tune` (2026-12-24, on the robots with their torque limits): 1548 s
   for the 67 studies (32 trials × 6 training runs each). The shipped gains alone, cold, took 1440 s before the
   engine's loops held one copy of their body (2026-12-23; docs/benchmarks.md); a rerun resumes every study and
   group whose inputs did not change.

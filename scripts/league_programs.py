@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """How many programs a league compiles, counted without compiling any: its groups' batches (cells of one
-structure, ``neurotrack.workflows.league.run.run_group``) by the loop's program signature and the batch's block
+structure, ``neurotrack.workflows.league.run.run_pair``) by the loop's program signature and the batch's block
 layout, as the engine compiles them (the settings as the run reads them, ``SimSettings.as_run``) and as the
 descriptions spell them (every option, the steady window and a continuous run's unused sample_time included).
 A tuned group runs the programs of its shipped-gain twin, so only the shipped-gain groups are counted. A third row
