@@ -90,8 +90,8 @@ def run_pair(groups: list[Group]) -> tuple[list[list[dict[str, Any]]], float, fl
 
 def pair_jobs(todo: list[Group]) -> list[list[Group]]:
     """The groups to run as jobs, one a pair (its groups at each gains still to run, in their order), in the order
-    of each pair's first group. Apart, a pair's tuned group ran after every shipped one to load the programs they
-    stored (two workers side by side compiled each program at once, each for itself)."""
+    of each pair's first group: one process compiles a pair's programs once for both (two groups in two workers
+    side by side compiled each at once, each for itself)."""
     jobs: dict[str, list[Group]] = {}
     for g in todo:
         jobs.setdefault(g.entrant.name, []).append(g)
