@@ -42,6 +42,11 @@ class RoleChange:
     peak: float | None = None
     add_peak: float = 0.0
 
+    @property
+    def reads_peaks(self) -> bool:
+        """Whether the plant's nominal peak P enters it (``peak`` or ``add_peak``)."""
+        return self.peak is not None or self.add_peak != 0.0
+
 
 @dataclass(frozen=True)
 class Condition:
@@ -55,7 +60,7 @@ class Condition:
     @property
     def reads_peaks(self) -> bool:
         """Whether a change of it is scaled by the plant's nominal peaks (``peak``, ``add_peak``)."""
-        return any(c.peak is not None or c.add_peak != 0.0 for c in self.changes)
+        return any(c.reads_peaks for c in self.changes)
 
 
 @dataclass(frozen=True)

@@ -118,9 +118,8 @@ def _changed(nominal: np.ndarray, change: RoleChange, scale: float, rng: np.rand
         p = np.asarray(peak.max() if peak.size else 0.0)
     else:
         p = None
-    uses_peak = change.peak is not None or change.add_peak != 0.0
     note = (f"{change.target}.{change.role}: the peak term left out ({nominal.size} entries, not one a force "
-            f"coordinate or input)") if p is None and uses_peak else None
+            f"coordinate or input)") if p is None and change.reads_peaks else None
     if change.peak is not None:
         value = nominal * 1.0 if p is None else change.peak * p
     else:

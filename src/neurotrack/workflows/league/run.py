@@ -62,7 +62,7 @@ def run_pair(groups: list[Group]) -> tuple[list[list[dict[str, Any]]], float, fl
     wider blocks and half the calls), the compile time and run time it took and the robot-steps it ran. A group's
     rows depend at rounding level on the runs beside it in a block (another width vectorizes differently)."""
     scenarios = [sc for g in groups for sc in g.scenarios()]
-    cells = [(g, cell) for g in groups for cell in g.cells]
+    cells = [(g, labels) for g in groups for labels, _ in g.cells]  # a scenario's group and row labels
     rows: list[dict[str, Any] | None] = [None] * len(cells)
     compile_s = run_s = steps = 0.0
     # one device: the league's processes fill the cores, and a single-device program is one the program store
@@ -72,7 +72,7 @@ def run_pair(groups: list[Group]) -> tuple[list[list[dict[str, Any]]], float, fl
         run_s += sum(r.wall_time_s for r in results)
         steps += sum(scenarios[i].loop.sim.t_final / scenarios[i].loop.sim.dt for i in idx)
         for i, r in zip(idx, results, strict=True):
-            (g, (labels, _)), sc = cells[i], scenarios[i]
+            (g, labels), sc = cells[i], scenarios[i]
             row = result_row(labels["pair"], r, labels)
             del row["label"]
             row["gains"] = g.entrant.gains
@@ -141,10 +141,10 @@ def run_league(spec: LeagueSpec, out: str | Path, console: Console | None = None
         groups, untuned = with_tuned(groups, tuned, spec.gains)
         frames = {g.name: _done(group_path(out, g), g.key) for g in groups}
         todo = pair_jobs([g for g in groups if frames[g.name] is None])
+        computed = sum(len(job) for job in todo)
         columns = (TextColumn("league"), BarColumn(), MofNCompleteColumn(), TextColumn("groups"),
                    TimeElapsedColumn())
         with Progress(*columns, console=console, transient=False) as progress:
-            computed = sum(len(job) for job in todo)
             task = progress.add_task("", total=len(groups), completed=len(groups) - computed)
             for job, (per_group, c, r, n) in zip(todo, map_jobs(run_pair, todo, workers, scheduler), strict=True):
                 compile_s, run_s, steps = compile_s + c, run_s + r, steps + n
