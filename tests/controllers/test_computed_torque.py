@@ -126,3 +126,40 @@ def test_the_oracle_is_labelled_in_its_results_and_on_the_console(tmp_path) -> N
     assert out.exit_code == 0 and "ORACLE: the controller was handed the true plant" in out.output
     assert json.loads((tmp_path / "o" / "metrics.json").read_text())["oracle"] is True
     assert run_scenario("arm-computed-torque", [("sim.t_final", 0.5)]).metrics()["oracle"] is False
+
+
+def test_the_oracle_runs_as_computed_torque_in_one_program_and_keeps_its_label() -> None:
+    """Its step is computed torque's (``runs_as``): the engine runs it as that class, so the two laws on one robot
+    are one compiled program; the scenario, and so its results, stay the oracle's."""
+    import dataclasses
+
+    from neurotrack.controllers.computed_torque import ComputedTorque, ComputedTorqueOracle
+    from neurotrack.description import system
+    from neurotrack.results.runner import run_batch
+    from neurotrack.sim.structure import program_signature
+
+    law, oracle = (load_scenario("arm-computed-torque", [*extra, *ARM_CALM]) for extra in ([], [ORACLE]))
+    ran = oracle.loop.controller.as_run()
+    assert type(ran) is ComputedTorque and type(oracle.loop.controller) is ComputedTorqueOracle
+    assert program_signature(oracle.loop.as_run()) == program_signature(law.loop.as_run())
+    assert float(ran.model.m2) == float(oracle.loop.plant.m2)  # still handed the truth
+    both = run_batch([law, oracle])  # one batch: one program
+    alone = run_batch([oracle])[0]
+    assert both[1].oracle and not both[0].oracle
+    np.testing.assert_allclose(both[1]["q1"], alone["q1"], rtol=1e-12, atol=1e-14)
+
+    @system
+    class Flipped(ComputedTorqueOracle):  # a test's changed law: its own program, not computed torque's
+        pass
+
+    flipped = dataclasses.replace(oracle.loop.controller)
+    flipped = Flipped(**{f.name: getattr(flipped, f.name) for f in dataclasses.fields(flipped)})
+    assert type(flipped.as_run()) is Flipped
+
+    @system
+    class Wider(ComputedTorque):
+        extra: float = 1.0
+        runs_as = ComputedTorque
+
+    with pytest.raises(TypeError, match="must be a base class with the same fields"):
+        Wider().as_run()

@@ -76,6 +76,9 @@ class Controller:
     # a classical baseline (PID, computed torque, Slotine–Li, sliding mode, disturbance observer): what a law
     # is compared against (``neurotrack ablate --baselines``, the league)
     classical: ClassVar[bool] = False
+    # the base class whose step this one's is, where the class adds only facts such as ``reads_truth`` (not
+    # inherited: see ``as_run``)
+    runs_as: ClassVar[type[Controller] | None] = None
 
     @property
     def unused_keys(self) -> tuple[str, ...]:
@@ -109,6 +112,18 @@ class Controller:
         actuators = getattr(plant, "actuator_model_keys", ()) if self.requires.actuator_speeds else ()
         return tuple(dict.fromkeys((*self.model_keys, *dynamics, *extra, *task, *actuators)))
 
+    def as_run(self) -> Controller:
+        """This controller as the engine runs it: an instance of the class whose law it runs where its own class
+        declares one (``runs_as``, not inherited: a subclass that changes the law is its own program), so that
+        two laws with one step are one compiled program (the oracle is computed torque handed the truth)."""
+        cls = program_class(type(self))
+        if cls is type(self):
+            return self
+        run = object.__new__(cls)
+        for f in dataclasses.fields(self):
+            object.__setattr__(run, f.name, getattr(self, f.name))
+        return run
+
     def with_model(self, model: Plant) -> Controller:
         """This controller holding ``model`` as its belief of the plant."""
         return dataclasses.replace(self, model=model)
@@ -140,6 +155,18 @@ class Controller:
 
     def validate(self, where: str) -> None:  # noqa: B027 - optional hook
         pass
+
+
+def program_class(cls: type[Controller]) -> type[Controller]:
+    """The class whose step ``cls``'s is: its own ``runs_as`` (a base class with the same fields: what it adds
+    are class facts, such as being handed the truth), else ``cls``."""
+    base = vars(cls).get("runs_as")
+    if base is None:
+        return cls
+    if not issubclass(cls, base) or [f.name for f in dataclasses.fields(base)] != [f.name for f in
+                                                                                   dataclasses.fields(cls)]:
+        raise TypeError(f"{cls.__qualname__}.runs_as: {base.__qualname__} must be a base class with the same fields")
+    return base
 
 
 def weighted_sq(err: Array, gain: Array) -> Array:

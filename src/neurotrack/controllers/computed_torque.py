@@ -18,7 +18,9 @@ residual error, which the adaptive and neural laws set out to remove.
 
 ``computed-torque-oracle`` is the same law whose model *is* the simulated plant, rebuilt with every
 perturbation of ``plant.*``: a non-deployable reference of what perfect knowledge of M, C, g, F buys (the
-disturbance τ_d stays unknown). It is the one controller allowed to read the truth (``reads_truth``).
+disturbance τ_d stays unknown). It is the one controller allowed to read the truth (``reads_truth``). Its step
+is computed torque's, so the engine runs it as that class (``Controller.as_run``): the two laws on one robot are
+one compiled program.
 
 ``feedforward.enabled = false`` keeps only M̂ K_v r (a PD loop on r through the model's inertia): the
 ablation that shows what the model's feed-forward is worth.
@@ -97,3 +99,4 @@ class ComputedTorqueOracle(ComputedTorque):
     """ORACLE, not deployable: computed torque whose model is the true simulated plant (``reads_truth``)."""
 
     reads_truth = True
+    runs_as = ComputedTorque  # the same step on another model: one compiled program with computed torque's

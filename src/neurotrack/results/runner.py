@@ -28,7 +28,8 @@ def run_batch(scenarios: list[Scenario], devices: int | None = None, block: int 
     for start in range(0, len(scenarios), per):
         part = scenarios[start:start + per]
         padded = part + [part[-1]] * (min(per, len(scenarios)) - len(part))
-        raw = simulate_batch(stack([sc.loop for sc in padded]), devices, block=block, length_as_data=length_as_data)
+        raw = simulate_batch(stack([sc.loop.as_run() for sc in padded]), devices, block=block,
+                             length_as_data=length_as_data)
         results += [Result.from_raw(raw, sc, index=i) for i, sc in enumerate(part)]
     return results
 

@@ -129,8 +129,9 @@ class ClosedLoop:
             object.__setattr__(self, "controller", self.controller.with_model(self.plant))
 
     def as_run(self) -> ClosedLoop:
-        """This loop with its settings as the engine's run reads them (``SimSettings.as_run``)."""
-        return dataclasses.replace(self, sim=self.sim.as_run())
+        """This loop as the engine's run reads it: its settings (``SimSettings.as_run``) and its controller
+        (``Controller.as_run``) set alike where they differ only outside the program."""
+        return dataclasses.replace(self, controller=self.controller.as_run(), sim=self.sim.as_run())
 
     def initial_state(self) -> State:
         x0 = self.plant.initial_state()

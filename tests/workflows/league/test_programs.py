@@ -8,6 +8,7 @@ import dataclasses
 import numpy as np
 import pytest
 
+from neurotrack.description import shared_values
 from neurotrack.references.joint_sinusoid import JointSinusoid
 from neurotrack.results.runner import run_batch
 from neurotrack.sim.structure import program_signature
@@ -96,3 +97,43 @@ def test_a_selecting_pairs_batches_each_have_one_pick():
     for idx, _ in found:
         assert len({float(placed[i].loop.reference.pick) for i in idx}) == 1
         assert _shared_of(stack([placed[i].loop for i in idx])) is not None
+
+
+@pytest.fixture(scope="module")
+def two_robots():
+    """PID on the two differential drives (one plant class, two papers' robots): their papers' paths (a circle,
+    a line) and the shipped circle, continuous."""
+    spec = LeagueSpec(plants=("diffdrive",), controllers=("pid",), conditions=("nominal",),
+                      references=("paper", "circle"), seeds=1, gains="shipped")
+    groups, *_ = plan(spec, 1)
+    assert len(groups) == 2
+    return [sc for g in groups for sc in g.scenarios()]
+
+
+def test_two_robots_of_one_class_on_three_paths_are_one_program_each_cell_its_own_path(two_robots):
+    from neurotrack.references.selected import Selected
+
+    assert len({repr(program_signature(sc.loop.reference)) for sc in two_robots}) == 3
+    placed = one_reference(two_robots)
+    assert len({segment_program(sc) for sc in placed}) == 1
+    assert all(type(sc.loop.reference) is Selected for sc in placed)
+    picks = [tuple(float(np.asarray(a)) for a in shared_values(sc.loop.reference)) for sc in placed]
+    assert len(set(picks)) == 3  # one pick a path, nested: Selected(first, Selected(second, third))
+    for own, sc in zip(two_robots, placed, strict=True):
+        ref, mine = sc.loop.reference, own.loop.reference
+        for t in (0.0, 1.3, 7.0):
+            got, want = ref.sample(ref.initial_state(), t), mine.sample(mine.initial_state(), t)
+            for key in want:  # to rounding: a branch of a conditional is fused apart from its caller
+                np.testing.assert_allclose(np.asarray(got[key]), np.asarray(want[key]), rtol=1e-14, atol=1e-14,
+                                           err_msg=key)
+    assert one_reference(placed) == placed
+
+
+@pytest.mark.slow  # three programs
+def test_two_robots_in_one_program_run_as_each_in_its_own(two_robots):
+    merged = {i: r for idx, results in run_batches(two_robots, run_batch)
+              for i, r in zip(idx, results, strict=True)}
+    for i, sc in enumerate(two_robots):
+        if sc.loop.reference is two_robots[0].loop.reference or i % 2:  # the papers' paths (the circle is shared)
+            (own,) = run_batch([sc], devices=1)
+            assert _numbers(merged[i].metrics()) == pytest.approx(_numbers(own.metrics()), rel=1e-9, abs=1e-12)

@@ -147,14 +147,22 @@ def test_the_report_renders_a_league_directory(league, tmp_path):
         assert fmt_interval(rec) in page
 
 
-def test_a_pairs_groups_are_one_job_in_the_order_of_its_first_group():
+def test_a_job_is_a_plant_class_and_a_law_as_it_runs_in_the_order_of_its_first_group():
+    """A pair's groups at each gains, computed torque with its oracle (one step: ``runs_as``), a law on the two
+    robots of one plant class: each one job; another law or another plant class, another."""
     from types import SimpleNamespace
 
-    from neurotrack.workflows.league.run import pair_jobs
+    from neurotrack.workflows.league.run import program_jobs
 
-    groups = [SimpleNamespace(name=f"{p}{'--tuned' * t}", entrant=SimpleNamespace(name=p))
-              for p, t in (("a", False), ("b", False), ("a", True), ("c", True), ("c", False))]
-    assert [[g.name for g in job] for job in pair_jobs(groups)] == [["a", "a--tuned"], ["b"], ["c--tuned", "c"]]
+    def group(name, plant, law):
+        return SimpleNamespace(name=name, entrant=SimpleNamespace(plant=plant, controller=law))
+
+    groups = [group("arm-ct", "two-link-arm", "computed-torque"), group("arm-pid", "two-link-arm", "pid"),
+              group("arm-oracle--tuned", "two-link-arm", "computed-torque-oracle"),
+              group("wmr-a-pid", "diffdrive", "pid"), group("arm-ct--tuned", "two-link-arm", "computed-torque"),
+              group("wmr-b-pid--tuned", "diffdrive", "pid"), group("arm-dob", "two-link-arm", "computed-torque-dob")]
+    assert [[g.name for g in job] for job in program_jobs(groups)] == [
+        ["arm-ct", "arm-oracle--tuned", "arm-ct--tuned"], ["arm-pid"], ["wmr-a-pid", "wmr-b-pid--tuned"], ["arm-dob"]]
 
 
 def test_a_pairs_shipped_and_tuned_groups_run_in_the_same_batches_and_keep_their_own_rows(monkeypatch):
@@ -174,9 +182,9 @@ def test_a_pairs_shipped_and_tuned_groups_run_in_the_same_batches_and_keep_their
         return league_run.run_batch(scenarios, **kw)
 
     monkeypatch.setattr(league_run, "run_batches", lambda scs, run: run_batches(scs, counted))
-    together, *_ = league_run.run_pair([shipped, tuned])
+    together, *_ = league_run.run_job([shipped, tuned])
     assert sizes == [8]
-    alone = [league_run.run_pair([g])[0][0] for g in (shipped, tuned)]
+    alone = [league_run.run_job([g])[0][0] for g in (shipped, tuned)]
     assert sizes == [8, 4, 4]
     for both, one, g in zip(together, alone, (shipped, tuned), strict=True):
         a, b = pd.DataFrame(both), pd.DataFrame(one)
@@ -185,3 +193,29 @@ def test_a_pairs_shipped_and_tuned_groups_run_in_the_same_batches_and_keep_their
         np.testing.assert_allclose(a[numeric].to_numpy(float), b[numeric].to_numpy(float), rtol=1e-9, atol=1e-12)
     errors = [pd.DataFrame(rows)["league.error_rms_steady"].to_numpy() for rows in together]
     assert not np.allclose(*errors)  # the tuned runs ran their own gains
+
+
+def test_computed_torque_and_its_oracle_run_in_one_batch_and_keep_their_own_rows(monkeypatch):
+    from neurotrack.workflows.league import run as league_run
+    from neurotrack.workflows.league.plan import plan
+
+    spec = LeagueSpec(plants=("two-link-arm",), controllers=("computed-torque", "computed-torque-oracle"),
+                      conditions=("nominal", "wrong-model"), references=("paper",), seeds=2, gains="shipped")
+    law, oracle = plan(spec)[0]
+    sizes: list[int] = []
+
+    def counted(scenarios, **kw):
+        sizes.append(len(scenarios))
+        return league_run.run_batch(scenarios, **kw)
+
+    monkeypatch.setattr(league_run, "run_batches", lambda scs, run: run_batches(scs, counted))
+    (rows_law, rows_oracle), *_ = league_run.run_job([law, oracle])
+    assert sizes == [8]
+    alone = pd.DataFrame(league_run.run_job([oracle])[0][0])
+    both = pd.DataFrame(rows_oracle)
+    numeric = [c for c in both.columns if both[c].dtype.kind == "f"]
+    np.testing.assert_allclose(both[numeric].to_numpy(float), alone[numeric].to_numpy(float), rtol=1e-9, atol=1e-12)
+    wrong = both["condition"] == "wrong-model"  # the oracle is handed the truth, the law its wrong model (the
+    # disturbance stays unknown to both: the oracle's error is not zero)
+    assert (both[wrong]["league.error_rms_steady"].to_numpy()
+            < pd.DataFrame(rows_law)[wrong]["league.error_rms_steady"].to_numpy()).all()

@@ -19,10 +19,11 @@ from neurotrack.workflows.league.spec import LeagueSpec, resolve
 from neurotrack.workflows.league.tuning import Tuned, doc_key
 
 NO_PEAKS = Peaks((), ())  # what a cell is given where no condition reads the peaks (``plan``)
-ROW_VERSION = "league-rows/8"  # bump when the rows of a group are computed differently (4: on one device; 5: the
+ROW_VERSION = "league-rows/9"  # bump when the rows of a group are computed differently (4: on one device; 5: the
 # engine's one-copy loops and its random numbers drawn ahead; 6: a pair's references one program, the length as data,
 # one block a program; 7: a block of one pick evaluates its reference alone; 8: a pair's shipped and tuned groups in
-# the same batches: rounding-level moves)
+# the same batches: rounding-level moves; 9: a job a plant class and law as it runs, computed torque and its oracle
+# and a law on two robots of one class in the same batches and programs: rounding-level moves)
 
 
 @dataclass

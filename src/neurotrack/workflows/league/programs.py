@@ -1,14 +1,16 @@
-"""A group's cells as few compiled programs: one per structure the engine compiles, whatever their reference and
+"""A job's cells as few compiled programs: one per structure the engine compiles, whatever their reference and
 length.
 
 A pair's cells differ in structure by their reference (the paper's is its own class or shape, the shipped forms
 share one) and by their length (the paper's scenario's, the shipped forms' 40 s), and their batches in size; each
-difference was a program (docs/benchmarks.md, the league's programs). Here the two references become one (the
-one in the other's form, ``Reference.widened_to``, where it has one: a sinusoid's components; else
-``references.selected.Selected``, where the two give the same samples), the length is data
+difference was a program (docs/benchmarks.md, the league's programs). Here the references of cells whose programs
+differ only by them become one (one in another's form, ``Reference.widened_to``, where it has one: a sinusoid's
+components; else ``references.selected.Selected``, where they give the same samples), the length is data
 (``simulate_batch(length_as_data=True)``) and every batch of a program runs in blocks of one size, so the paper's
-reference and the shipped ones are calls of one program: one for the continuous loop, one for the sampled. A batch
-holds cells of one pick, so that a block's program evaluates the picked reference alone (``Selected``).
+reference and the shipped ones are calls of one program: one for the continuous loop, one for the sampled. So are
+two robots of one plant class on their papers' paths, and two laws with one step (``Controller.as_run``: computed
+torque and its oracle), where a job holds them both (``run.program_jobs``). A batch holds cells of one pick, so that
+a block's program evaluates the picked reference alone (``Selected``).
 """
 
 from __future__ import annotations
@@ -31,27 +33,64 @@ def _structure(ref: Reference) -> str:
     return repr(program_signature(ref))
 
 
+def _beside_reference(sc: Scenario) -> str:
+    """The scenario's program but for its reference and length: the cells that can be one program."""
+    loop = sc.loop.as_run()
+    return repr(program_signature((loop.plant, loop.controller, dataclasses.replace(loop.sim, t_final=1.0))))
+
+
 def one_reference(scenarios: list[Scenario]) -> list[Scenario]:
-    """The scenarios with one reference structure where they had two: the one in the other's form where it has
-    one (``Reference.widened_to``: one reference evaluated, as before), else both, selecting (``Selected``: each
-    its own reference picked, the other structure's first one beside it); as they are otherwise."""
-    templates: dict[str, Reference] = {}
+    """The scenarios with one reference structure wherever their programs differed only by it (``_alike``), as
+    they are otherwise: a job's cells on the papers' references and the shipped ones, and on two robots of one
+    plant class (the two differential drives' papers' paths)."""
+    by: dict[str, list[int]] = {}
+    for i, sc in enumerate(scenarios):
+        by.setdefault(_beside_reference(sc), []).append(i)
+    out = list(scenarios)
+    for idx in by.values():
+        for i, sc in zip(idx, _alike([scenarios[i] for i in idx]), strict=True):
+            out[i] = sc
+    return out
+
+
+def _templates(scenarios: list[Scenario]) -> dict[str, Reference]:
+    """Each reference structure and its first reference, in the structures' order (the same in every job)."""
+    found: dict[str, Reference] = {}
     for sc in scenarios:
-        templates.setdefault(_structure(sc.loop.reference), sc.loop.reference)
-    if len(templates) != 2:
-        return scenarios
-    (ka, a), (kb, b) = sorted(templates.items())  # the same order in every group of the pair: one program
+        found.setdefault(_structure(sc.loop.reference), sc.loop.reference)
+    return dict(sorted(found.items()))
 
-    def widened(ref: Reference) -> Reference:
-        mine = _structure(ref)
-        return (ref.widened_to(b) if mine == ka else ref.widened_to(a)) or ref
 
-    if _structure(widened(a)) == kb or _structure(widened(b)) == ka:
-        return [_with_reference(sc, widened(sc.loop.reference)) for sc in scenarios]
-    if not selectable(a, b):
+def _alike(scenarios: list[Scenario]) -> list[Scenario]:
+    """The references in one structure: each in another's form where it has one (``Reference.widened_to``: one
+    reference evaluated, as before), until none has; then, where more than one form is left and they give the
+    same samples, each cell's own picked among the forms' first ones (``Selected``, nested past two)."""
+    while len(templates := _templates(scenarios)) > 1:
+        found = next(((k, b) for k, a in templates.items() for kb, b in templates.items()
+                      if kb != k and _structure(a.widened_to(b) or a) == kb), None)
+        if found is None:
+            break
+        kind, form = found
+        widened = [_with_reference(sc, sc.loop.reference.widened_to(form) or sc.loop.reference)
+                   if _structure(sc.loop.reference) == kind else sc for sc in scenarios]
+        if len(_templates(widened)) == len(templates):  # a cell of that structure without the form: as it was
+            break
+        scenarios = widened
+    keys, forms = list(templates), list(templates.values())
+    if len(forms) < 2 or not all(selectable(forms[0], f) for f in forms[1:]):
         return scenarios
-    return [_with_reference(sc, Selected(sc.loop.reference, b, 0.0) if _structure(sc.loop.reference) == ka
-                            else Selected(a, sc.loop.reference, 1.0)) for sc in scenarios]
+    return [_with_reference(sc, _selection(forms, keys.index(_structure(sc.loop.reference)), sc.loop.reference))
+            for sc in scenarios]
+
+
+def _selection(forms: list[Reference], i: int | None, own: Reference | None) -> Reference:
+    """``forms`` as one reference, ``own`` in place of ``forms[i]`` and picked (none where ``i`` is None):
+    ``Selected(first, rest)``, the rest selected alike."""
+    if len(forms) == 1:
+        return own if i == 0 and own is not None else forms[0]
+    if i == 0:
+        return Selected(own, _selection(forms[1:], None, None), 0.0)
+    return Selected(forms[0], _selection(forms[1:], None if i is None else i - 1, own), 0.0 if i is None else 1.0)
 
 
 def _with_reference(sc: Scenario, ref: Reference) -> Scenario:

@@ -3,14 +3,14 @@
 Work is done per *group* (``plan.Group``), one pair on every reference: its cells (references × conditions ×
 seeds) are built, split by compiled program (``programs``: the paper's reference and the shipped ones one
 program, ``sensing``, which samples the law, another) and length, and each part run as one vmapped batch
-(``results.runner.run_batch``), in worker processes (``pool``); a pair's groups at its shipped and tuned gains are
-one job, their cells in the same batches (``run_pair``). A group's rows are written, as they arrive, to
-``OUT/groups/GROUP.parquet`` (atomically, with the group's key in its metadata: a SHA-256 of its placed
-scenarios' resolved tables, its documents and every cell's overrides): a killed league loses only the groups in
-flight, and a rerun with the same ``--out`` skips every group whose file is there with its key, recomputing one
-whose cells changed (a new default, another seed count). Then ``league.parquet`` (every row), ``league.md``,
-one heatmap PNG per robot and ``league.json`` (the selection, what did not apply and why, the peaks, and the
-times: compile time apart from run time) are written.
+(``results.runner.run_batch``), in worker processes (``pool``); a pair's groups at its shipped and tuned gains,
+and the pairs whose programs can be one, are one job, their cells in the same batches (``run_job``). A group's
+rows are written, as they arrive, to ``OUT/groups/GROUP.parquet`` (atomically, with the group's key in its
+metadata: a SHA-256 of its placed scenarios' resolved tables, its documents and every cell's overrides): a killed
+league loses only the groups in flight, and a rerun with the same ``--out`` skips every group whose file is there
+with its key, recomputing one whose cells changed (a new default, another seed count). Then ``league.parquet``
+(every row), ``league.md``, one heatmap PNG per robot and ``league.json`` (the selection, what did not apply and
+why, the peaks, and the times: compile time apart from run time) are written.
 
 *Gains.* Each pair runs at its shipped gains and, where it has them, at its tuned gains (``--gains`` picks one of
 the two): with ``--tune`` the pairs are first tuned alike (``tuning``; each study written to
@@ -33,7 +33,9 @@ import pyarrow.parquet as pq
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
+from neurotrack.controllers.base import program_class
 from neurotrack.infra.errors import ConfigError
+from neurotrack.registry import lookup
 from neurotrack.results.result_set import result_row
 from neurotrack.results.runner import run_batch
 from neurotrack.workflows.league.metrics import coordinates, drift_columns, league_columns
@@ -56,11 +58,12 @@ class LeagueOutcome:
     files: list[Path] = field(default_factory=list)
 
 
-def run_pair(groups: list[Group]) -> tuple[list[list[dict[str, Any]]], float, float, float]:
-    """The rows of each of a pair's groups (its shipped and tuned gains: the same programs, the gains are numbers),
-    their cells run together (batches by compiled program and length, ``programs``: twice the runs a batch, so
-    wider blocks and half the calls), the compile time and run time it took and the robot-steps it ran. A group's
-    rows depend at rounding level on the runs beside it in a block (another width vectorizes differently)."""
+def run_job(groups: list[Group]) -> tuple[list[list[dict[str, Any]]], float, float, float]:
+    """The rows of each of a job's groups (``program_jobs``: a pair's shipped and tuned gains, and the pairs whose
+    programs can be one: the gains, a robot's parameters and its paper's path are numbers or a pick), their cells
+    run together (batches by compiled program and length, ``programs``: more runs a batch, so wider blocks and
+    fewer calls), the compile time and run time it took and the robot-steps it ran. A group's rows depend at
+    rounding level on the runs beside it in a block (another width vectorizes differently)."""
     scenarios = [sc for g in groups for sc in g.scenarios()]
     cells = [(g, labels) for g in groups for labels, _ in g.cells]  # a scenario's group and row labels
     rows: list[dict[str, Any] | None] = [None] * len(cells)
@@ -88,13 +91,15 @@ def run_pair(groups: list[Group]) -> tuple[list[list[dict[str, Any]]], float, fl
     return out, compile_s, run_s, steps
 
 
-def pair_jobs(todo: list[Group]) -> list[list[Group]]:
-    """The groups to run as jobs, one a pair (its groups at each gains still to run, in their order), in the order
-    of each pair's first group: one process compiles a pair's programs once for both (two groups in two workers
-    side by side compiled each at once, each for itself)."""
-    jobs: dict[str, list[Group]] = {}
+def program_jobs(todo: list[Group]) -> list[list[Group]]:
+    """The groups to run as jobs, in the order of each job's first group: one a plant class and law as the engine
+    runs it (``controllers.base.program_class``), so that one process compiles once what they share: a pair's
+    groups at each gains, computed torque and its oracle, a law on the two robots of one plant class (two groups in
+    two workers side by side compiled each at once, each for itself)."""
+    jobs: dict[tuple[str, str], list[Group]] = {}
     for g in todo:
-        jobs.setdefault(g.entrant.name, []).append(g)
+        law = program_class(lookup("controller", g.entrant.controller))
+        jobs.setdefault((g.entrant.plant, f"{law.__module__}.{law.__qualname__}"), []).append(g)
     return list(jobs.values())
 
 
@@ -140,13 +145,13 @@ def run_league(spec: LeagueSpec, out: str | Path, console: Console | None = None
         tuned, meta, tune_s = tuned_gains(spec, groups, out, workers, console, scheduler)
         groups, untuned = with_tuned(groups, tuned, spec.gains)
         frames = {g.name: _done(group_path(out, g), g.key) for g in groups}
-        todo = pair_jobs([g for g in groups if frames[g.name] is None])
+        todo = program_jobs([g for g in groups if frames[g.name] is None])
         computed = sum(len(job) for job in todo)
         columns = (TextColumn("league"), BarColumn(), MofNCompleteColumn(), TextColumn("groups"),
                    TimeElapsedColumn())
         with Progress(*columns, console=console, transient=False) as progress:
             task = progress.add_task("", total=len(groups), completed=len(groups) - computed)
-            for job, (per_group, c, r, n) in zip(todo, map_jobs(run_pair, todo, workers, scheduler), strict=True):
+            for job, (per_group, c, r, n) in zip(todo, map_jobs(run_job, todo, workers, scheduler), strict=True):
                 compile_s, run_s, steps = compile_s + c, run_s + r, steps + n
                 for g, rows in zip(job, per_group, strict=True):
                     _write_group(group_path(out, g), g, rows)
