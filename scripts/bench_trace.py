@@ -8,7 +8,8 @@ and JAX's persistent cache off, so every program is traced and compiled here).
 A pair is a league group's name (``two-link-arm--slotine-li``; ``neurotrack league`` writes them in
 ``OUT/groups/``); ``all``: every group of the default league at the shipped gains. ``--no-run``: each batch stops where
 the engine has compiled its program, so no batch runs (the whole league's programs in minutes). ``--quick``: the
-quick league's groups, each pair's shipped and tuned gains in one batch, as ``neurotrack league --quick`` runs them.
+quick league's jobs, each pair's shipped and tuned gains in one batch and the pairs whose programs are one together,
+as ``neurotrack league --quick`` runs them.
 Prints the table, with a row a robot, and writes it to ``--out``; the figures go into docs/benchmarks.md.
 """
 
@@ -46,6 +47,7 @@ def measure(pairs: tuple[str, ...], run: bool = True, quick: bool = False
     from neurotrack.workflows.league.entrants import robots
     from neurotrack.workflows.league.plan import plan, with_tuned
     from neurotrack.workflows.league.programs import batches, one_reference, run_batches
+    from neurotrack.workflows.league.run import program_jobs
     from neurotrack.workflows.league.tuned import shipped_tuned
 
     jax.config.update("jax_enable_compilation_cache", False)
@@ -92,14 +94,14 @@ def measure(pairs: tuple[str, ...], run: bool = True, quick: bool = False
         raise ValueError(f"--pairs: no league group {', '.join(unknown)} (a group's name is ROBOT--CONTROLLER, "
                          f"robots: {', '.join(sorted(by_group_name))})")
     # --quick runs both gains (its target's league): a pair's tuned group shares its shipped one's batches
-    both = with_tuned(groups, shipped_tuned()[1], "both")[0] if quick else []
-    twins = {g.name.removesuffix("--tuned"): g for g in both if g.entrant.gains == "tuned"}
+    jobs = program_jobs(with_tuned(groups, shipped_tuned()[1], "both")[0] if quick else groups)
     sim.compiled = timed
     try:
-        for g in groups:
-            if g.name in pairs:
-                current[0] = g.name
-                scenarios = g.scenarios() + (twins[g.name].scenarios() if g.name in twins else [])
+        for job in jobs:  # as the league's jobs (``run.program_jobs``): the pairs whose programs are one, together
+            chosen = [g for g in job if g.name.removesuffix("--tuned") in pairs]
+            if chosen:
+                current[0] = chosen[0].name
+                scenarios = [sc for g in (job if quick else chosen) for sc in g.scenarios()]
                 if run:
                     run_batches(scenarios, run_batch)
                 else:

@@ -56,7 +56,8 @@ INTRO = """
   millimetres.
 - **Times**: the line above is the last run into the league's directory: this league, every group computed
   (nothing resumed, the programs compiled but for what the program store kept), two worker processes on 2 cores,
-  2026-12-25 (each pair's shipped and tuned groups one job in the same batches, `run.run_pair`). The tuned gains it
+  2026-12-25 (a job a plant class and law as the engine runs it: a pair's shipped and tuned groups, computed torque
+  and its oracle, a law on the two differential drives, in the same batches, `run.run_job`). The tuned gains it
   runs were made by `--tune` (2026-12-24, on the robots with their torque limits): 1548 s
   for the 67 studies (32 trials × 6 training runs each). The shipped gains alone, cold, took 1440 s before the
   engine's loops held one copy of their body (2026-12-23; docs/benchmarks.md); a rerun resumes every study and

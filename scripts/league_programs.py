@@ -1,12 +1,12 @@
 #!/usr/bin/env python3
 """How many programs a league compiles, counted without compiling any: its groups' batches (cells of one
-structure, ``neurotrack.workflows.league.run.run_pair``) by the loop's program signature and the batch's block
+structure, ``neurotrack.workflows.league.run.run_job``) by the loop's program signature and the batch's block
 layout, as the engine compiles them (the settings as the run reads them, ``SimSettings.as_run``) and as the
 descriptions spell them (every option, the steady window and a continuous run's unused sample_time included).
 A tuned group runs the programs of its shipped-gain twin, so only the shipped-gain groups are counted. A third row
 counts them as if the run's length were data (every ``t_final`` alike): what that alone would save; the fourth as
 the league runs them (``neurotrack.workflows.league.programs``: the paper's and the shipped references one, the
-length data, one block a program).
+length data, one block a program, and a job's pairs that differ only in data one: ``run.program_jobs``).
 
     python scripts/league_programs.py [--quick] [--out docs/bench/league_programs.md]
 """
@@ -28,15 +28,17 @@ def count(quick: bool) -> tuple[int, dict[str, set], Counter]:
     from neurotrack.workflows.league import LeagueSpec
     from neurotrack.workflows.league.plan import plan
     from neurotrack.workflows.league.programs import batches, one_reference, segment_program
+    from neurotrack.workflows.league.run import program_jobs
 
     groups, *_ = plan(LeagueSpec(quick=quick, seeds=2 if quick else 3), 2)
     programs: dict[str, set] = {"as written": set(), "as the run reads them": set(),
                                 "as the run reads them, the length as data": set(), "as the league runs them": set()}
     kinds: Counter = Counter()
-    for g in groups:
-        placed = one_reference(g.scenarios())
+    for job in program_jobs(groups):
+        placed = one_reference([sc for g in job for sc in g.scenarios()])
         programs["as the league runs them"] |= {(segment_program(placed[idx[0]]), block)
                                                 for idx, block in batches(placed)}
+    for g in groups:
         by_sig: dict[str, list] = {}
         for sc in g.scenarios():
             by_sig.setdefault(repr(program_signature(sc.loop)), []).append(sc)
