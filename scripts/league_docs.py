@@ -73,7 +73,9 @@ INTRO = """
   does not track: its gains move nothing the objective sees.
 - **Add your own**: `--condition heavy:truth.mass.scale=2,truth.inertia.scale=2` (roles) or
   `--condition noisy:sim.mode=sampled,sim.noise_std=0.01` (any scenario key), and `--reference FILE.toml` with
-  forms in `references.toml`'s format (a path form and a joint form reach every pair).
+  forms in `references.toml`'s format (a path form and a joint form reach every pair; a reference asked for that
+  fits none of the league's pairs is refused in one line, exit 2, and one that fits some robots only runs on those,
+  `league.json`'s `not_applicable` saying why not on the others).
 - **References** (`references.toml`): the first form that builds is used (a path on the wheeled robots, joint
   space on the arm and the pendulum); each runs 40 s, the paper's reference its scenario's own length.
 - **Cells**: median over seeds of `league.error_rms_steady` (metres of position on the wheeled robots, radians of

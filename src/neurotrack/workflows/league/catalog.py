@@ -76,6 +76,8 @@ class Catalog:
     conditions: dict[str, Condition]
     references: dict[str, ReferenceDef]
     seeded: Condition = field(default_factory=lambda: Condition("seeded", ""))
+    # the references a user named or defined (--references, --reference): each must fit some pair of the league
+    asked: frozenset[str] = frozenset()
 
 
 def shipped() -> Catalog:

@@ -8,6 +8,7 @@ import json
 from dataclasses import dataclass
 from typing import Any
 
+from neurotrack.infra.errors import ConfigError
 from neurotrack.scenarios.loader import apply_overrides
 from neurotrack.services.manifest import table_hash
 from neurotrack.workflows.league.catalog import Condition, ReferenceDef
@@ -61,14 +62,19 @@ def plan(spec: LeagueSpec, workers: int = 1) -> tuple[list[Group], dict[str, str
     placed_: dict[str, list[tuple[ReferenceDef, dict, Any]]] = {}
     skipped: dict[str, str] = {}
     need: dict[str, tuple[Entrant, dict[str, dict]]] = {}   # robot -> (a law on it, {reference: its document})
+    unfit: dict[str, set[str]] = {ref.name: set() for ref in refs}  # a reference -> why it fits no pair so far
     for e in players:
         for ref in refs:
             got = placed(e, ref)
             if isinstance(got, str):
                 skipped[f"{e.name} on {ref.name}"] = got
+                if ref.name in unfit:
+                    unfit[ref.name].add(got)
                 continue
+            unfit.pop(ref.name, None)
             placed_.setdefault(e.name, []).append((ref, *got))
             need.setdefault(e.robot, (e, {}))[1].setdefault(ref.name, got[0])
+    _refuse_unfit({name: why for name, why in unfit.items() if name in cat.asked})
     # the oracle's runs only where a condition is scaled by them (not --quick's nominal, payload, wrong-model)
     if not any(c.reads_peaks for c in (cat.seeded, *conds)):
         need = {}
@@ -78,6 +84,15 @@ def plan(spec: LeagueSpec, workers: int = 1) -> tuple[list[Group], dict[str, str
              for ref, pk in zip(docs, per_ref, strict=True)}
     groups = [_group(e, placed_[e.name], conds, cat.seeded, peaks, spec) for e in players if e.name in placed_]
     return groups, skipped, peaks, conds
+
+
+def _refuse_unfit(unfit: dict[str, set[str]]) -> None:
+    """Refuse a reference the user asked for (``--references``, ``--reference``) that no pair of the league can
+    run (a mistyped kind, a bad value, forms for other robots only): a league without it would look complete."""
+    for name, why in unfit.items():
+        reasons = sorted(why) or ["no pair is selected"]
+        more = f" (and {len(reasons) - 1} other reason(s))" if len(reasons) > 1 else ""
+        raise ConfigError(f"reference '{name}': fits none of this league's pairs: {reasons[0]}{more}")
 
 
 def _peaks_job(job: tuple[Entrant, list[dict]]) -> list[Peaks]:

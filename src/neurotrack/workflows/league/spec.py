@@ -72,4 +72,5 @@ def resolve(spec: LeagueSpec) -> tuple[Catalog, list[Condition], list[ReferenceD
         unknown = [r for r in conds[name].references if r not in refs]
         if unknown:
             raise ConfigError(f"condition '{name}': references unknown {', '.join(unknown)} (known: {', '.join(refs)})")
-    return Catalog(conds, refs, cat.seeded), [conds[n] for n in c_names], [refs[n] for n in r_names]
+    asked = frozenset(spec.references or ()) | frozenset(extra_r)
+    return Catalog(conds, refs, cat.seeded, asked), [conds[n] for n in c_names], [refs[n] for n in r_names]
