@@ -42,6 +42,26 @@ def test_a_refused_run_leaves_out_as_it_found_it(tmp_path, command, where):
     assert tree(tmp_path) == before
 
 
+WRITERS = {  # every command whose --out is a directory, as a user would start it
+    "run": ["run", "arm-pid"], "compare": ["compare", "arm-pid"], "ablate": ["ablate", "arm-mlp-lewis"],
+    "tune": ["tune", "arm-pid", "--trials", "1"], "identify": ["identify", "wmr-dnn-indirect"],
+    "sweep": ["sweep", "arm-pid", "--samples", "2", "--vary", "plant.m1=uniform(0.9,1.1)"],
+    "replay-log": ["replay-log"], "bench": ["bench", "--scenario", "arm-pid", "--peers", "none", "--batch", "none"],
+    "league": ["league", "--quick", "--plants", "two-link-arm"],
+}
+
+
+@pytest.mark.parametrize("command", list(WRITERS))
+def test_an_out_that_is_a_file_is_refused_before_any_work_and_kept(tmp_path, command):
+    out = tmp_path / "mine.txt"
+    out.write_text("mine")
+    proc = subprocess.run([sys.executable, "-m", "neurotrack.cli", *WRITERS[command], "--out", str(out)],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2 and proc.stderr.strip() == f"error: --out {out}: is a file, not a directory", \
+        proc.stderr
+    assert out.read_text() == "mine" and tree(tmp_path) == ["mine.txt"]
+
+
 SHORT = ["sim.t_final=0.2"]
 
 

@@ -31,6 +31,7 @@ def bench(
 
     from neurotrack.infra.errors import ConfigError
     from neurotrack.infra.extras import require_extra
+    from neurotrack.infra.outdir import check_location
     from neurotrack.workflows.bench import run as bench_run
 
     names = scenario or ["wmr-mlp-computed-torque"]
@@ -48,6 +49,7 @@ def bench(
         raise ConfigError(f"--batch: batch sizes must be >= 1, got {batch!r}")
     if sizes and not batch_t > 0:
         raise ConfigError(f"--batch-t: must be > 0 s, got {batch_t:g}")
+    out = check_location(out)  # before the first scenario's minutes, not after them
     console = Console(width=max(Console().width, 150))
     rows, batches, latency = [], [], []
     for name in names:

@@ -124,6 +124,7 @@ def test_a_winner_only_where_its_interval_clears_the_runner_up():
     (["--tuned", "/nonexistent/tuned.toml"], "--tuned /nonexistent/tuned.toml: no such file"),
     (["--tune", "--tuned", "/nonexistent/tuned.toml"], "--tuned: not with --tune"),
     (["--tune", "--gains", "shipped"], "--tune: not with --gains shipped"),
+    (["--plants", "two-link-arm", "--reference", "y:reference.kind=nothing"], "reference 'y': fits none"),
 ])
 def test_bad_input_is_one_line_and_exit_2_and_writes_nothing(args, needle, tmp_path):
     out = tmp_path / "lg"

@@ -35,6 +35,7 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 
 from neurotrack.controllers.base import program_class
 from neurotrack.infra.errors import ConfigError
+from neurotrack.infra.outdir import check_location
 from neurotrack.registry import lookup
 from neurotrack.results.result_set import result_row
 from neurotrack.results.runner import run_batch
@@ -135,10 +136,10 @@ def run_league(spec: LeagueSpec, out: str | Path, console: Console | None = None
     workers = default_workers() if workers is None else workers
     if workers < 1:
         raise ConfigError(f"--workers: must be at least 1, got {workers}")
+    out = check_location(out)  # a file, or a place nothing can be written: refused before the plan
     console = console or Console(stderr=True)
     groups, skipped, peaks, conds = plan(spec, workers)
     t_plan = time.perf_counter() - t0
-    out = Path(out)
     store = SweepStore(out)
     compile_s = run_s = steps = 0.0
     with store.lock():
