@@ -152,8 +152,8 @@ def test_the_oracle_runs_as_computed_torque_in_one_program_and_keeps_its_label()
     class Flipped(ComputedTorqueOracle):  # a test's changed law: its own program, not computed torque's
         pass
 
-    flipped = dataclasses.replace(oracle.loop.controller)
-    flipped = Flipped(**{f.name: getattr(flipped, f.name) for f in dataclasses.fields(flipped)})
+    ct = oracle.loop.controller
+    flipped = Flipped(**{f.name: getattr(ct, f.name) for f in dataclasses.fields(ct)})
     assert type(flipped.as_run()) is Flipped
 
     @system

@@ -7,7 +7,7 @@ from typing import Any
 from neurotrack.results.result import Result
 from neurotrack.scenarios.loader import Scenario, load_scenario
 from neurotrack.sim.budget import runs_that_fit
-from neurotrack.sim.simulate import simulate, simulate_batch, stack
+from neurotrack.sim.simulate import simulate, simulate_batch
 from neurotrack.sim.structure import program_signature
 
 
@@ -28,8 +28,7 @@ def run_batch(scenarios: list[Scenario], devices: int | None = None, block: int 
     for start in range(0, len(scenarios), per):
         part = scenarios[start:start + per]
         padded = part + [part[-1]] * (min(per, len(scenarios)) - len(part))
-        raw = simulate_batch(stack([sc.loop.as_run() for sc in padded]), devices, block=block,
-                             length_as_data=length_as_data)
+        raw = simulate_batch([sc.loop for sc in padded], devices, block=block, length_as_data=length_as_data)
         results += [Result.from_raw(raw, sc, index=i) for i, sc in enumerate(part)]
     return results
 

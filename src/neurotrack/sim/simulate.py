@@ -404,7 +404,7 @@ def simulate_batch(loops: list[ClosedLoop] | ClosedLoop, devices: int | None = N
     have one value of each shared parameter (``param(shared=True)``: ``Selected``'s pick) is given them unbatched,
     so a branch on one runs one side."""
     # as ``simulate``; a list's loops each, so that laws run as one class (``Controller.as_run``) stack together
-    stacked = (stack([lp.as_run() for lp in loops]) if isinstance(loops, list) else loops).as_run()
+    stacked = stack([lp.as_run() for lp in loops]) if isinstance(loops, list) else loops.as_run()
     n = np.shape(jax.tree_util.tree_leaves(stacked)[0])[0]
     layout = batch_layout(n, devices) if block is None else _blocks_of(n, block, devices)
     if length_as_data:

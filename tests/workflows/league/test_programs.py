@@ -133,7 +133,6 @@ def test_two_robots_of_one_class_on_three_paths_are_one_program_each_cell_its_ow
 def test_two_robots_in_one_program_run_as_each_in_its_own(two_robots):
     merged = {i: r for idx, results in run_batches(two_robots, run_batch)
               for i, r in zip(idx, results, strict=True)}
-    for i, sc in enumerate(two_robots):
-        if sc.loop.reference is two_robots[0].loop.reference or i % 2:  # the papers' paths (the circle is shared)
-            (own,) = run_batch([sc], devices=1)
-            assert _numbers(merged[i].metrics()) == pytest.approx(_numbers(own.metrics()), rel=1e-9, abs=1e-12)
+    for i, sc in enumerate(two_robots):  # each robot's paper path (a circle, a line) and the shipped circle
+        (own,) = run_batch([sc], devices=1)
+        assert _numbers(merged[i].metrics()) == pytest.approx(_numbers(own.metrics()), rel=1e-9, abs=1e-12)

@@ -62,7 +62,8 @@ def plan(spec: LeagueSpec, workers: int = 1) -> tuple[list[Group], dict[str, str
     placed_: dict[str, list[tuple[ReferenceDef, dict, Any]]] = {}
     skipped: dict[str, str] = {}
     need: dict[str, tuple[Entrant, dict[str, dict]]] = {}   # robot -> (a law on it, {reference: its document})
-    unfit: dict[str, set[str]] = {ref.name: set() for ref in refs}  # a reference -> why it fits no pair so far
+    # a reference the user asked for -> why it fits no pair so far (gone once one fits)
+    unfit: dict[str, set[str]] = {ref.name: set() for ref in refs if ref.name in cat.asked}
     for e in players:
         for ref in refs:
             got = placed(e, ref)
@@ -74,7 +75,7 @@ def plan(spec: LeagueSpec, workers: int = 1) -> tuple[list[Group], dict[str, str
             unfit.pop(ref.name, None)
             placed_.setdefault(e.name, []).append((ref, *got))
             need.setdefault(e.robot, (e, {}))[1].setdefault(ref.name, got[0])
-    _refuse_unfit({name: why for name, why in unfit.items() if name in cat.asked})
+    _refuse_unfit(unfit)
     # the oracle's runs only where a condition is scaled by them (not --quick's nominal, payload, wrong-model)
     if not any(c.reads_peaks for c in (cat.seeded, *conds)):
         need = {}
@@ -89,10 +90,12 @@ def plan(spec: LeagueSpec, workers: int = 1) -> tuple[list[Group], dict[str, str
 def _refuse_unfit(unfit: dict[str, set[str]]) -> None:
     """Refuse a reference the user asked for (``--references``, ``--reference``) that no pair of the league can
     run (a mistyped kind, a bad value, forms for other robots only): a league without it would look complete."""
-    for name, why in unfit.items():
-        reasons = sorted(why) or ["no pair is selected"]
-        more = f" (and {len(reasons) - 1} other reason(s))" if len(reasons) > 1 else ""
-        raise ConfigError(f"reference '{name}': fits none of this league's pairs: {reasons[0]}{more}")
+    if not unfit:
+        return
+    name, why = next(iter(unfit.items()))
+    reasons = sorted(why) or ["no pair is selected"]
+    more = f" (and {len(reasons) - 1} other reason(s))" if len(reasons) > 1 else ""
+    raise ConfigError(f"reference '{name}': fits none of this league's pairs: {reasons[0]}{more}")
 
 
 def _peaks_job(job: tuple[Entrant, list[dict]]) -> list[Peaks]:

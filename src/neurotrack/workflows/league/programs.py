@@ -25,6 +25,7 @@ from neurotrack.description import shared_values
 from neurotrack.references.base import Reference
 from neurotrack.references.selected import Selected, selectable
 from neurotrack.scenarios.loader import Scenario
+from neurotrack.sim.closed_loop import ClosedLoop
 from neurotrack.sim.simulate import batch_layout
 from neurotrack.sim.structure import program_signature
 
@@ -33,10 +34,16 @@ def _structure(ref: Reference) -> str:
     return repr(program_signature(ref))
 
 
+def _any_length(sc: Scenario) -> ClosedLoop:
+    """The scenario's loop as the engine runs it, its length set alike (``simulate_batch(length_as_data=True)``)."""
+    loop = sc.loop.as_run()
+    return dataclasses.replace(loop, sim=dataclasses.replace(loop.sim, t_final=1.0))
+
+
 def _beside_reference(sc: Scenario) -> str:
     """The scenario's program but for its reference and length: the cells that can be one program."""
-    loop = sc.loop.as_run()
-    return repr(program_signature((loop.plant, loop.controller, dataclasses.replace(loop.sim, t_final=1.0))))
+    loop = _any_length(sc)
+    return repr(program_signature((loop.plant, loop.controller, loop.sim)))
 
 
 def one_reference(scenarios: list[Scenario]) -> list[Scenario]:
@@ -99,8 +106,7 @@ def _with_reference(sc: Scenario, ref: Reference) -> Scenario:
 
 def segment_program(sc: Scenario) -> str:
     """What the scenario's program is with its length as data (its signature, the length set alike)."""
-    loop = sc.loop.as_run()
-    return repr(program_signature(dataclasses.replace(loop, sim=dataclasses.replace(loop.sim, t_final=1.0))))
+    return repr(program_signature(_any_length(sc)))
 
 
 def batches(scenarios: list[Scenario]) -> list[tuple[list[int], int]]:
