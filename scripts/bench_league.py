@@ -1,7 +1,8 @@
 """The league's speed: ``neurotrack league`` cold (empty caches) and warm (its programs stored), side by side.
 
     python scripts/bench_league.py [--quick] [--workers N] [--dask N ...] [--warm-only-dask N ...] \
-        [--plants ROBOT ...] [--gains shipped|tuned|both] [--before SRC] [--keep DIR] [--out docs/bench/league.md]
+        [--plants ROBOT ...] [--gains shipped|tuned|both] [--before SRC [--repeat N]] [--keep DIR] \
+        [--out docs/bench/league.md]
 
 Each run is a fresh ``--out`` (nothing resumed); cold runs with a fresh ``NEUROTRACK_CACHE_DIR`` (every program
 compiled), warm with the cache the cold run filled (every program loaded from the program store). ``--dask N``
@@ -10,7 +11,8 @@ thread on 127.0.0.1, started afresh for each run (no worker keeps a program in m
 ``--warm-only-dask N`` its warm run alone (on the cache of the in-process cold run, which holds the same programs).
 ``--before SRC`` first runs the same cold league with the package of another source tree (``git archive`` of a
 commit: ``PYTHONPATH=SRC``, a fresh cache of its own), so a change's cold time is measured beside the code before
-it in one session. ``--plants`` and ``--gains`` are the league's own options; ``--keep DIR`` keeps the leagues'
+it in one session; ``--repeat N`` runs the two cold leagues N times, alternated.
+``--plants`` and ``--gains`` are the league's own options; ``--keep DIR`` keeps the leagues'
 directories (``DIR/before``, ``DIR/cold``, ...: their rows, to compare). Prints the table and writes it to
 ``--out``; the figures go into docs/benchmarks.md.
 """
@@ -101,6 +103,8 @@ def main() -> int:
     ap.add_argument("--before", type=Path, default=None, help="a source tree: its cold league first, side by side")
     ap.add_argument("--out", type=Path, default=Path("docs/bench/league.md"))
     ap.add_argument("--keep", type=Path, default=None, help="the leagues' directories here (their rows), not removed")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="with --before: the two cold runs this many times, alternated (before, this, this, ...)")
     args = ap.parse_args()
     select = (*(["--plants", ",".join(args.plants)] if args.plants else []),
               *(["--gains", args.gains] if args.gains else []))
@@ -110,13 +114,19 @@ def main() -> int:
         root.mkdir(parents=True, exist_ok=True)
         here = f"{args.workers or 'default'} worker processes"
         cache = args.warm_cache or root / "cache"
-        if args.before is not None:
-            runs.append((f"cold, the code before ({args.before}), {here}",
-                         league(root / "before", root / "cache-before", args.quick, args.workers, None, select,
-                                args.before)))
-        if args.warm_cache is None:
-            runs.append((f"cold (every program compiled), {here}", league(root / "cold", cache, args.quick,
-                                                                           args.workers, None, select)))
+        for i in range(args.repeat if args.before is not None else 1):
+            # alternated, so that the host's drift (up to 30 % within minutes) falls on both sides alike
+            sides = [s for s in ("before", "cold") if s != "before" or args.before is not None]
+            for side in sides if i % 2 == 0 else sides[::-1]:
+                tag = "" if i == 0 else f"{i}"
+                if side == "before":
+                    runs.append((f"cold, the code before ({args.before}), {here}",
+                                 league(root / f"before{tag}", root / f"cache-before{tag}", args.quick, args.workers,
+                                        None, select, args.before)))
+                elif args.warm_cache is None:
+                    runs.append((f"cold (every program compiled), {here}",
+                                 league(root / f"cold{tag}", root / f"cache{tag}" if tag else cache, args.quick,
+                                        args.workers, None, select)))
         runs.append((f"warm (programs from the store), {here}", league(root / "warm", cache, args.quick,
                                                                         args.workers, None, select)))
         for n in args.dask:  # a cache of its own (not ``cache``, which the warm-only runs below read)

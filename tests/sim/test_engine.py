@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 
 import jax
@@ -438,3 +439,35 @@ def test_a_batch_block_is_for_one_device():
     if host_devices() > 1:
         with pytest.raises(ValueError, match="one device"):
             _blocks_of(10, 4, None)
+
+
+def _league_cells(plant: str, law: str) -> list[ClosedLoop]:
+    from neurotrack.workflows.league import LeagueSpec
+    from neurotrack.workflows.league.plan import plan
+
+    groups = plan(LeagueSpec(quick=True, seeds=2, plants=(plant,), controllers=(law,)))[0]
+    return [sc.loop.as_run() for g in groups for sc in g.scenarios()]
+
+
+@pytest.mark.parametrize("name", ["wmr-mlp-computed-torque", "wmr-torque-rbf", "wmr-dnn-indirect", "mecanum-tlnac",
+                                  "arm-slotine-li", "arm-mlp-lewis", "pendulum-rnn-pi", "slotine-li@diffdrive-wheels"])
+def test_initial_states_compiled_for_a_fast_compile_are_the_default_programs_states(name):
+    """The initial-state program is compiled at XLA's lower optimization level (it runs once; its compile is its
+    cost): its states, seeded random weights included, are the default-level program's bit for bit, for a run
+    and a batch of robots (a league pair's cells: the model's parameters the estimate starts from perturbed,
+    which level 0 rounds otherwise)."""
+    sim = importlib.import_module("neurotrack.sim.simulate")
+    if "@" in name:
+        cells = _league_cells(*reversed(name.split("@")))
+        loop, batch = cells[0], sim.stack(cells)
+    else:
+        loop = load_scenario(name, ["sim.t_final=0.2"]).loop.as_run()
+        c = loop.controller  # a second robot with other seeded weights where the law draws them
+        other = dataclasses.replace(loop, controller=dataclasses.replace(c, seed=3) if hasattr(c, "seed") else c)
+        batch = sim.stack([loop, other])
+    for fn, arg in [(sim._initial, loop), (sim._initial_stacked, batch)]:
+        fast = sim._initial_float64(fn, arg)
+        with jax.enable_x64(True):
+            default = jax.jit(fn).lower(arg).compile()(arg)
+        for a, b in zip(jax.tree_util.tree_leaves(fast), jax.tree_util.tree_leaves(default), strict=True):
+            np.testing.assert_array_equal(np.asarray(a), np.asarray(b))

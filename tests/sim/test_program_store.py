@@ -50,6 +50,16 @@ def test_the_key_covers_the_program_and_not_the_values():
     assert base not in changed and len(changed) == 5
 
 
+def test_xla_options_are_part_of_the_key():
+    """A program compiled with other XLA options (the initial states' lower optimization level) is another
+    executable: never handed out for the default's."""
+    args, precision = _args([])
+    base = program_store.program_key(simulate.run_loop, args, precision)
+    assert program_store.program_key(simulate.run_loop, args, precision, {}) == base
+    level = program_store.program_key(simulate.run_loop, args, precision, {"xla_backend_optimization_level": 1})
+    assert level is not None and level != base
+
+
 def test_another_cpu_is_another_key(monkeypatch):
     """XLA:CPU compiles for the host's instruction set: a store a cluster's machines share must not hand one's
     AVX-512 program to another's AVX2."""

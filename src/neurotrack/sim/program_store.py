@@ -173,12 +173,14 @@ def _environment() -> str:
                       devices[0].device_kind, config, host_cpu()])
 
 
-def program_key(fn: Any, args: tuple, precision: str) -> str | None:
-    """The store's key of ``jit(fn)(*args)`` in ``precision``, or None when it cannot be made safely."""
+def program_key(fn: Any, args: tuple, precision: str, options: dict[str, Any] | None = None) -> str | None:
+    """The store's key of ``jit(fn)(*args)`` in ``precision`` (compiled with XLA's ``options``), or None when it
+    cannot be made safely."""
     leaves, treedef = jax.tree_util.tree_flatten(args)
     classes: set[type] = set()
     try:
-        parts = [_function(fn), precision, _structure(treedef, classes)]
+        parts = [_function(fn), precision, _plain(tuple(sorted((options or {}).items()))),
+                 _structure(treedef, classes)]
         with jax.enable_x64(precision == "float64"):  # a leaf's type is the one the run traces it with
             avals = [jax.typeof(leaf) for leaf in leaves]
     except (_UnkeyableError, TypeError):
@@ -210,22 +212,24 @@ def _listen() -> None:
     jax.monitoring.register_event_duration_secs_listener(_count_compile)
 
 
-def _compiled_here(fn: Any, args: tuple, precision: str) -> tuple[Any, bool]:
-    """``jit(fn)`` compiled for ``args``, and whether XLA compiled it in this call: not loaded from JAX's
-    cache, nor handed back from JAX's in-memory one (where it may have come from that cache before)."""
+def _compiled_here(fn: Any, args: tuple, precision: str, options: dict[str, Any] | None = None
+                   ) -> tuple[Any, bool]:
+    """``jit(fn)`` compiled for ``args`` (with XLA's ``options``), and whether XLA compiled it in this call: not
+    loaded from JAX's cache, nor handed back from JAX's in-memory one (where it may have come from that cache
+    before)."""
     _listen()
     before = dict(_events)
     with jax.enable_x64(precision == "float64"):
-        exe = jax.jit(fn).lower(*args).compile()
+        exe = jax.jit(fn).lower(*args).compile(options)
     fresh = _events["compiles"] > before["compiles"] and _events["cache hits"] == before["cache hits"]
     return exe, fresh
 
 
-def compile_stored(fn: Any, args: tuple, precision: str) -> Any | None:
-    """``jit(fn)`` compiled for ``args`` through the store: loaded when it has the program, else compiled by XLA
-    (not loaded from JAX's cache, see the module doc) and stored. None when the program cannot be keyed (the
-    caller compiles it as usual)."""
-    key = program_key(fn, args, precision)
+def compile_stored(fn: Any, args: tuple, precision: str, options: dict[str, Any] | None = None) -> Any | None:
+    """``jit(fn)`` compiled for ``args`` (with XLA's ``options``) through the store: loaded when it has the
+    program, else compiled by XLA (not loaded from JAX's cache, see the module doc) and stored. None when the
+    program cannot be keyed (the caller compiles it as usual)."""
+    key = program_key(fn, args, precision, options)
     if key is None:
         return None
     exe = None if stored_programs.failed_before(key) else stored_programs.load(key)
@@ -233,9 +237,9 @@ def compile_stored(fn: Any, args: tuple, precision: str) -> Any | None:
         stored_programs.note_used(key)
         return exe
     if stored_programs.failed_before(key):  # never stored again: compiled as any program, JAX's cache and all
-        return _compiled_here(fn, args, precision)[0]
+        return _compiled_here(fn, args, precision, options)[0]
     with _without_jax_cache():  # what XLA loaded from there cannot be written again
-        exe, fresh = _compiled_here(fn, args, precision)
+        exe, fresh = _compiled_here(fn, args, precision, options)
     if fresh:
         stored_programs.save(key, exe)
         stored_programs.note_used(key)

@@ -259,22 +259,25 @@ def to_precision(tree: Any, precision: str) -> Any:
     return jax.tree_util.tree_map(cast, tree)
 
 
-def compiled(fn: Any, *args: Any, precision: str = "float64", wrap: Any = jax.jit) -> tuple[Any, float]:
+def compiled(fn: Any, *args: Any, precision: str = "float64", wrap: Any = jax.jit,
+             options: dict[str, Any] | None = None) -> tuple[Any, float]:
     """AOT-compile ``wrap(fn)`` for ``args`` once per structure/shape: (executable, compile seconds). With the
     program store on (``neurotrack.infra.host``), a single-device program is loaded from it without tracing.
+    ``options``: XLA's compile options (``Lowered.compile``), part of the program's key.
 
     A float32 program is traced with 64-bit types off, so every constant and intermediate is 32-bit, and a
     float64 one with them on, whatever the interpreter's default (``jax_enable_x64``).
     """
     configure()
-    key = (fn, wrap, precision, _signature(args))
+    key = (fn, wrap, precision, _signature(args), tuple(sorted((options or {}).items())))
     if key in _COMPILED:
         return _COMPILED[key], 0.0
     t0 = time.perf_counter()
     with held_interrupts(), jax.enable_x64(precision == "float64"):  # Ctrl-C waits for the compile to end
-        exe = program_store.compile_stored(fn, args, precision) if wrap is jax.jit and stores_programs() else None
+        stored = wrap is jax.jit and stores_programs()
+        exe = program_store.compile_stored(fn, args, precision, options) if stored else None
         if exe is None:
-            exe = wrap(fn).lower(*args).compile()
+            exe = wrap(fn).lower(*args).compile(options)
     raise_if_pending()
     _COMPILED[key] = exe
     return exe, time.perf_counter() - t0
@@ -321,10 +324,17 @@ def _initial_stacked(loops: ClosedLoop) -> State:
     return jax.vmap(_initial)(loops)
 
 
+# An initial state's program runs once a run or block: what it costs is its compile. XLA compiles it several times
+# faster at optimization level 1 than at its default (a seeded draw of random weights most), and gave the same
+# states, bit for bit, for every league program's (docs/benchmarks.md; a test checks bundled scenarios and a
+# league pair's cells, which level 0 rounds otherwise).
+INITIAL_STATE_OPTIONS = {"xla_backend_optimization_level": 1}
+
+
 def _initial_float64(fn: Any, loops: ClosedLoop) -> State:
     """The initial state(s) in float64, whatever the run's precision and the interpreter's default: ``fn``
     compiled once per structure, as the run is (through the program store when it is on)."""
-    exe, _ = compiled(fn, loops, precision="float64")
+    exe, _ = compiled(fn, loops, precision="float64", options=INITIAL_STATE_OPTIONS)
     with jax.enable_x64(True):
         return exe(loops)
 

@@ -3,6 +3,7 @@ Dask cluster (``--scheduler``: the sweep's connection, worker check and bounded 
 
 from __future__ import annotations
 
+import gc
 import os
 from collections.abc import Iterator
 from typing import Any
@@ -20,6 +21,19 @@ def _init_worker() -> None:
 
     import_jax()
     configure(store_programs=True)
+
+
+# A league process's garbage is nearly all freed by reference counting; at Python's default thresholds the cyclic
+# collector ran thousands of times while it traced its programs, for a visible share of its time (docs/benchmarks.md).
+TRACING_GC_THRESHOLDS = (20000, 20, 100)
+
+
+def _init_process() -> None:
+    """A spawned league process: ``_init_worker``, and the collector for tracing: what the imports made is frozen
+    (never scanned again) and a collection runs after 20000 allocations, not 700."""
+    _init_worker()
+    gc.freeze()
+    gc.set_threshold(*TRACING_GC_THRESHOLDS)
 
 
 def _on_worker(fn: Any, job: Any) -> Any:
@@ -42,7 +56,7 @@ def map_jobs(fn: Any, jobs: list[Any], workers: int, scheduler: str | None = Non
     from concurrent.futures import ProcessPoolExecutor
 
     with ProcessPoolExecutor(min(workers, len(jobs)), mp_context=multiprocessing.get_context("spawn"),
-                             initializer=_init_worker) as pool:
+                             initializer=_init_process) as pool:
         yield from pool.map(fn, jobs)
 
 
