@@ -106,6 +106,8 @@ def main() -> int:
     ap.add_argument("--repeat", type=int, default=1,
                     help="with --before: the two cold runs this many times, alternated (before, this, this, ...)")
     args = ap.parse_args()
+    if args.repeat < 1 or (args.repeat > 1 and args.before is None):
+        ap.error(f"--repeat {args.repeat}: at least 1, and more than 1 only with --before")
     select = (*(["--plants", ",".join(args.plants)] if args.plants else []),
               *(["--gains", args.gains] if args.gains else []))
     runs = []
@@ -114,16 +116,15 @@ def main() -> int:
         root.mkdir(parents=True, exist_ok=True)
         here = f"{args.workers or 'default'} worker processes"
         cache = args.warm_cache or root / "cache"
-        for i in range(args.repeat if args.before is not None else 1):
-            # alternated, so that the host's drift (up to 30 % within minutes) falls on both sides alike
-            sides = [s for s in ("before", "cold") if s != "before" or args.before is not None]
+        sides = (["before"] if args.before is not None else []) + (["cold"] if args.warm_cache is None else [])
+        for i in range(args.repeat):  # alternated: the host's drift (up to 30 % within minutes) falls on both alike
+            tag = f"{i}" if i else ""
             for side in sides if i % 2 == 0 else sides[::-1]:
-                tag = "" if i == 0 else f"{i}"
                 if side == "before":
                     runs.append((f"cold, the code before ({args.before}), {here}",
                                  league(root / f"before{tag}", root / f"cache-before{tag}", args.quick, args.workers,
                                         None, select, args.before)))
-                elif args.warm_cache is None:
+                else:
                     runs.append((f"cold (every program compiled), {here}",
                                  league(root / f"cold{tag}", root / f"cache{tag}" if tag else cache, args.quick,
                                         args.workers, None, select)))
